@@ -1,0 +1,42 @@
+# One-command set-up: `make run` (default scene) and `make test`, each from a fresh clone.
+# Nothing comes from the OS but Python 3.11, gcc, make and cmake.
+SHELL   := /bin/bash
+PYTHON  ?= $(shell command -v python3.11 || command -v python3)
+VENV    := .venv
+PY      := $(VENV)/bin/python
+STAMP   := $(VENV)/.requirements.stamp
+PLUGIN  := build/fixwaterplugin.so
+SOURCES := $(wildcard fix_water/*.cpp fix_water/*.h) fix_water/CMakeLists.txt
+NP      ?= 2
+SCENE   ?= loose
+
+.PHONY: run test plugin bench clean
+
+run: $(PLUGIN)
+	$(VENV)/bin/mpirun -np $(NP) $(PY) run.py $(SCENE) $(ARGS)
+
+test: $(PLUGIN)
+	$(PY) -m pytest tests
+
+plugin: $(PLUGIN)
+
+bench: $(PLUGIN)
+	$(PY) bench/step_cost.py
+
+$(PY):
+	$(PYTHON) -m venv $(VENV)
+
+$(STAMP): requirements.txt | $(PY)
+	$(PY) -m pip install --disable-pip-version-check -q -r requirements.txt
+	touch $@
+
+# Built with the mpich wheel's mpicxx against the lammps wheel's headers and liblammps.so.
+$(PLUGIN): $(STAMP) $(SOURCES)
+	cmake -S fix_water -B build -DCMAKE_BUILD_TYPE=Release \
+	  -DCMAKE_CXX_COMPILER=$(CURDIR)/$(VENV)/bin/mpicxx \
+	  -DLAMMPS_PY_DIR=$$($(PY) -c 'import importlib.util as u; print(u.find_spec("lammps").submodule_search_locations[0])')
+	cmake --build build -j2
+	touch $@
+
+clean:
+	rm -rf build

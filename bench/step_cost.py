@@ -1,0 +1,77 @@
+#!/usr/bin/env python
+"""Cost of the water element: time per atom-step of a seated 25 x 25 x 5 simple-cubic
+lattice (r = 1.5 mm, Table 1) between the oedometer walls, in one process, first with
+granular contacts only, then with granular + water (active, K_w = 264 K_ball), same steps.
+Last line: water_overhead_ratio=X (target X <= 1.2)."""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from porewater.engine import Engine, critical_timestep  # noqa: E402
+
+K_BALL, K_WALL, RADIUS, DENSITY = 1.4e5, 7.0e5, 1.5e-3, 2650.0
+NX, NY, NZ = 25, 25, 5
+
+
+def build(water: bool) -> tuple[Engine, float]:
+    e = Engine()
+    d = 2 * RADIUS
+    walls = dict(xlo=0.0, xhi=NX * d, ylo=0.0, yhi=NY * d, zlo=0.0, zhi=NZ * d)
+    m = 2 * d
+    e.fragment("system", newton="on", box_lo_x=-m, box_hi_x=NX * d + m, box_lo_y=-m, box_hi_y=NY * d + m,
+               box_lo_z=-m, box_hi_z=NZ * d + m)
+    e.fragment("lattice", diameter_m=d, density_kg_m3=DENSITY, nx=NX, ny=NY, nz=NZ)
+    e.fragment("water_properties")
+    if water:
+        e.fragment("contacts", water_state="", kn_contact=0.5 * K_BALL, kt_contact=0.5 * K_BALL,
+                   friction=0.5, skin_m=0.1 * RADIUS)
+    else:  # the same solid contact without the overlay
+        e.command("pair_style granular",
+                  f"pair_coeff * * hooke {0.5 * K_BALL} 0.0 tangential linear_history {0.5 * K_BALL} 0.0 0.5 "
+                  "damping velocity", f"neighbor {0.1 * RADIUS} bin", "neigh_modify delay 0 every 1 check yes")
+    e.fragment("walls", **walls, kn_ball=K_BALL, kn_wall=K_WALL, wall_water="rigid", gain=0.5, vmax=1.0,
+               servo_tolerance=1e-4)
+    e.fragment("integrate", damping=0.7)
+    mass = DENSITY * 4 / 3 * 3.141592653589793 * RADIUS**3
+    kw = 264 * K_BALL if water else 0.0
+    dt = 0.25 * critical_timestep(mass, 0.5 * K_BALL + 0.5 * kw, K_BALL * K_WALL / (K_BALL + K_WALL) + kw,
+                                  0.5 * K_BALL)
+    e.command(f"timestep {dt!r}", "fix_modify walls servo all 1e4", "fix_modify walls fixed zlo", "run 3000")
+    if water:
+        e.command("activate_water")
+        e.atoms("d_kw")[:] = kw
+        e.command("fix_modify walls servo zhi 1.1e5", "run 200")
+    return e, dt
+
+
+def time_per_atom_step(e: Engine, steps: int) -> float:
+    e.command("run 0")
+    t0 = time.perf_counter()
+    e.command(f"run {steps} pre no post no")
+    return (time.perf_counter() - t0) / (steps * NX * NY * NZ)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--steps", type=int, default=3000)
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args()
+    results = {}
+    for water in (False, True):
+        e, dt = build(water)
+        best = min(time_per_atom_step(e, args.steps) for _ in range(args.repeats))
+        results[water] = best
+        label = "granular + water" if water else "granular only"
+        print(f"{label:18s}: {best * 1e9:8.1f} ns per atom-step ({args.steps} steps, best of {args.repeats}, "
+              f"{e.nprocs} rank(s))")
+        e.close()
+    print(f"water_overhead_ratio={results[True] / results[False]:.3f}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,29 @@
+#include "activate_water.h"
+
+#include "atom.h"
+#include "error.h"
+#include "fix_oedometer.h"
+#include "force.h"
+#include "modify.h"
+#include "pair_water.h"
+#include "water_property.h"
+
+using namespace LAMMPS_NS;
+
+void ActivateWater::command(int narg, char ** /*arg*/)
+{
+  if (narg != 0) error->all(FLERR, "activate_water takes no arguments");
+  auto pair = dynamic_cast<PairWater *>(force->pair_match("^water", 0));
+  if (!pair) error->all(FLERR, "activate_water needs pair_style water (in hybrid/overlay)");
+
+  WaterProperty water;
+  water.find(lmp, "activate_water");
+  double **x = atom->x;
+  for (int i = 0; i < atom->nlocal; i++)
+    for (int k = 0; k < 3; k++) water.x0[i][k] = x[i][k];
+  // ghost copies of x0 refresh when the next run sets up
+
+  pair->activate();
+  for (auto fix : modify->get_fix_by_style("^oedometer$"))
+    dynamic_cast<FixOedometer *>(fix)->activate();
+}

@@ -1,0 +1,298 @@
+#include "fix_oedometer.h"
+
+#include "atom.h"
+#include "comm.h"
+#include "error.h"
+#include "memory.h"
+#include "update.h"
+
+#include <cmath>
+#include <cstring>
+#include <mpi.h>
+
+using namespace LAMMPS_NS;
+using namespace FixConst;
+
+static const char *wall_names[FixOedometer::NWALL] = {"xlo", "xhi", "ylo", "yhi", "zlo", "zhi"};
+
+// wall w acts along axis w/2; its inward normal points to +axis for lo walls.
+static inline int axis_of(int w) { return w / 2; }
+static inline double inward(int w) { return (w % 2 == 0) ? 1.0 : -1.0; }
+
+FixOedometer::FixOedometer(LAMMPS *lmp, int narg, char **arg) :
+    Fix(lmp, narg, arg), water_stress(nullptr), kn_ball(0.0), kn_wall(0.0), k_solid(0.0),
+    water_series_flag(0), gain(0.5), vmax(1.0), servo_tolerance(1e-3), activated(0), nmax(0),
+    energy(0.0), unbalanced_ratio(0.0), speed_max(0.0)
+{
+  int seen[NWALL] = {0};
+  for (int w = 0; w < NWALL; w++) {
+    servo[w] = 0;
+    target[w] = 0.0;
+    force[w] = ksum[w] = ncontact[w] = 0.0;
+  }
+  int iarg = 3;
+  while (iarg < narg) {
+    if (iarg + 1 >= narg) error->all(FLERR, "fix oedometer: keyword {} needs a value", arg[iarg]);
+    int w = wall_index(arg[iarg]);
+    if (w >= 0) {
+      position[w] = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      seen[w] = 1;
+    } else if (strcmp(arg[iarg], "kn_ball") == 0) {
+      kn_ball = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+    } else if (strcmp(arg[iarg], "kn_wall") == 0) {
+      kn_wall = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+    } else if (strcmp(arg[iarg], "water") == 0) {
+      if (strcmp(arg[iarg + 1], "rigid") == 0)
+        water_series_flag = 0;
+      else if (strcmp(arg[iarg + 1], "series") == 0)
+        water_series_flag = 1;
+      else
+        error->all(FLERR, "fix oedometer: water must be rigid or series, not {}", arg[iarg + 1]);
+    } else if (strcmp(arg[iarg], "gain") == 0) {
+      gain = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+    } else if (strcmp(arg[iarg], "vmax") == 0) {
+      vmax = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+    } else {
+      error->all(FLERR, "fix oedometer: unknown keyword {}", arg[iarg]);
+    }
+    iarg += 2;
+  }
+  for (int w = 0; w < NWALL; w++)
+    if (!seen[w]) error->all(FLERR, "fix oedometer: wall {} position missing", wall_names[w]);
+  for (int a = 0; a < 3; a++)
+    if (position[2 * a + 1] <= position[2 * a])
+      error->all(FLERR, "fix oedometer: {} must be above {}", wall_names[2 * a + 1], wall_names[2 * a]);
+  if (kn_ball <= 0.0 || kn_wall <= 0.0)
+    error->all(FLERR, "fix oedometer: kn_ball and kn_wall must be given and > 0");
+  if (gain <= 0.0 || gain > 1.0) error->all(FLERR, "fix oedometer: gain must be in (0, 1]");
+  if (vmax <= 0.0) error->all(FLERR, "fix oedometer: vmax must be > 0");
+
+  k_solid = kn_ball * kn_wall / (kn_ball + kn_wall);    // PFC: ball and wall in series
+  for (int w = 0; w < NWALL; w++) position0[w] = position[w];
+
+  scalar_flag = 1;
+  vector_flag = 1;
+  size_vector = NVECTOR;
+  global_freq = 1;
+  extscalar = 1;
+  extvector = 0;
+  energy_global_flag = 1;
+  restart_global = 1;
+}
+
+FixOedometer::~FixOedometer()
+{
+  memory->destroy(water_stress);
+}
+
+int FixOedometer::setmask()
+{
+  return POST_FORCE;
+}
+
+void FixOedometer::init()
+{
+  if (!atom->radius_flag) error->all(FLERR, "fix oedometer needs atom_style sphere");
+  water.find(lmp, "fix oedometer");
+  water.check(lmp, "fix oedometer", activated);
+}
+
+int FixOedometer::wall_index(const char *name) const
+{
+  for (int w = 0; w < NWALL; w++)
+    if (strcmp(name, wall_names[w]) == 0) return w;
+  return -1;
+}
+
+int FixOedometer::modify_param(int narg, char **arg)
+{
+  if (strcmp(arg[0], "servo") == 0 || strcmp(arg[0], "fixed") == 0) {
+    int is_servo = (arg[0][0] == 's');
+    int need = is_servo ? 3 : 2;
+    if (narg < need) error->all(FLERR, "fix_modify {}: use {} WALL{}", id, arg[0], is_servo ? " STRESS_PA" : "");
+    int all = strcmp(arg[1], "all") == 0;
+    int w = wall_index(arg[1]);
+    if (!all && w < 0) error->all(FLERR, "fix_modify {}: unknown wall {}", id, arg[1]);
+    double value = is_servo ? utils::numeric(FLERR, arg[2], false, lmp) : 0.0;
+    if (is_servo && !(value > 0.0)) error->all(FLERR, "fix_modify {}: servo stress must be > 0", id);
+    for (int k = 0; k < NWALL; k++)
+      if (all || k == w) {
+        servo[k] = is_servo;
+        target[k] = value;
+      }
+    return need;
+  }
+  if (strcmp(arg[0], "servo_tolerance") == 0) {
+    if (narg < 2) error->all(FLERR, "fix_modify {}: servo_tolerance needs a value", id);
+    servo_tolerance = utils::numeric(FLERR, arg[1], false, lmp);
+    return 2;
+  }
+  if (strcmp(arg[0], "gain") == 0) {
+    if (narg < 2) error->all(FLERR, "fix_modify {}: gain needs a value", id);
+    gain = utils::numeric(FLERR, arg[1], false, lmp);
+    return 2;
+  }
+  return 0;
+}
+
+void FixOedometer::activate()
+{
+  activated = 1;
+  for (int w = 0; w < NWALL; w++) position0[w] = position[w];
+}
+
+double FixOedometer::area(int w) const
+{
+  int a = axis_of(w);
+  int b = (a + 1) % 3, c = (a + 2) % 3;
+  return (position[2 * b + 1] - position[2 * b]) * (position[2 * c + 1] - position[2 * c]);
+}
+
+double FixOedometer::servo_error() const
+{
+  double worst = 0.0;
+  for (int w = 0; w < NWALL; w++)
+    if (servo[w]) worst = MAX(worst, fabs(stress(w) - target[w]) / target[w]);
+  return worst;
+}
+
+void FixOedometer::setup(int /*vflag*/)
+{
+  contact_forces();
+}
+
+void FixOedometer::post_force(int /*vflag*/)
+{
+  contact_forces();
+  servo_walls();
+}
+
+void FixOedometer::contact_forces()
+{
+  double **x = atom->x;
+  double **f = atom->f;
+  double *radius = atom->radius;
+  int *mask = atom->mask;
+  int nlocal = atom->nlocal;
+
+  if (atom->nmax > nmax) {
+    memory->destroy(water_stress);
+    nmax = atom->nmax;
+    memory->create(water_stress, nmax, 6, "oedometer:water_stress");
+  }
+  if (nlocal > 0) memset(&water_stress[0][0], 0, sizeof(double) * 6 * nlocal);
+
+  // local sums: force[6], ksum[6], ncontact[6], energy, sum |f|, atoms
+  double local[3 * NWALL + 3] = {0.0};
+  for (int i = 0; i < nlocal; i++) {
+    if (!(mask[i] & groupbit)) continue;
+    for (int w = 0; w < NWALL; w++) {
+      int a = axis_of(w);
+      double gap = inward(w) * (x[i][a] - position[w]);    // centre to wall plane
+      double delta = radius[i] - gap;
+      if (delta <= 0.0) continue;
+      double kw = water.kw[i];
+      double kwc = water_series_flag ? water_series(kw, kn_wall) : kw;    // METHOD.md s.1
+      double c = 0.0;
+      if (kwc > 0.0) {
+        double gap0 = inward(w) * (water.x0[i][a] - position0[w]);
+        c = MIN(delta, gap0 - gap);    // compression since activation
+      }
+      double fsolid = k_solid * delta;
+      double fwater = kwc * c;
+      f[i][a] += inward(w) * (fsolid + fwater);
+      water_stress[i][a] += gap * fwater;    // Eq 36, contact point on the wall plane
+      local[w] += fsolid + fwater;
+      local[NWALL + w] += k_solid + kwc;
+      local[2 * NWALL + w] += 1.0;
+      local[3 * NWALL] += 0.5 * (fsolid * delta + fwater * c);
+    }
+  }
+  for (int i = 0; i < nlocal; i++) {
+    if (!(mask[i] & groupbit)) continue;
+    local[3 * NWALL + 1] += sqrt(f[i][0] * f[i][0] + f[i][1] * f[i][1] + f[i][2] * f[i][2]);
+    local[3 * NWALL + 2] += 1.0;
+  }
+
+  double total[3 * NWALL + 3];
+  MPI_Allreduce(local, total, 3 * NWALL + 3, MPI_DOUBLE, MPI_SUM, world);
+  double contacts = 0.0, contact_force = 0.0;
+  for (int w = 0; w < NWALL; w++) {
+    force[w] = total[w];
+    ksum[w] = total[NWALL + w];
+    ncontact[w] = total[2 * NWALL + w];
+    contacts += ncontact[w];
+    contact_force += force[w];
+  }
+  energy = total[3 * NWALL];
+  double mean_unbalanced = total[3 * NWALL + 2] > 0.0 ? total[3 * NWALL + 1] / total[3 * NWALL + 2] : 0.0;
+  double mean_contact = contacts > 0.0 ? contact_force / contacts : 0.0;
+  unbalanced_ratio = mean_contact > 0.0 ? mean_unbalanced / mean_contact : 1.0;
+}
+
+// PFC servo: v = G (sigma - target), G = gain A / (k_c N_c dt), k_c including water.
+void FixOedometer::servo_walls()
+{
+  double dt = update->dt;
+  speed_max = 0.0;
+  for (int w = 0; w < NWALL; w++) {
+    if (!servo[w]) continue;
+    double speed;
+    if (ncontact[w] > 0.0)
+      speed = gain * area(w) / (ksum[w] * dt) * (stress(w) - target[w]);
+    else
+      speed = -vmax;    // no contact yet: close in
+    speed = MAX(-vmax, MIN(vmax, speed));
+    position[w] -= inward(w) * speed * dt;    // positive speed opens the wall
+    speed_max = MAX(speed_max, fabs(speed));
+  }
+}
+
+double FixOedometer::compute_scalar()
+{
+  return energy;
+}
+
+double FixOedometer::compute_vector(int n)
+{
+  if (n < NWALL) return position[n];
+  if (n < 2 * NWALL) return force[n - NWALL];
+  if (n < 3 * NWALL) return stress(n - 2 * NWALL);
+  if (n == 18) return unbalanced_ratio;
+  if (n == 19) return servo_error();
+  if (n == 20) {
+    double contacts = 0.0;
+    for (int w = 0; w < NWALL; w++) contacts += ncontact[w];
+    return contacts;
+  }
+  return speed_max;
+}
+
+void FixOedometer::write_restart(FILE *fp)
+{
+  double state[4 * NWALL + 1];
+  for (int w = 0; w < NWALL; w++) {
+    state[w] = position[w];
+    state[NWALL + w] = position0[w];
+    state[2 * NWALL + w] = target[w];
+    state[3 * NWALL + w] = servo[w];
+  }
+  state[4 * NWALL] = activated;
+  if (comm->me == 0) {
+    int size = sizeof(state);
+    fwrite(&size, sizeof(int), 1, fp);
+    fwrite(state, sizeof(state), 1, fp);
+  }
+}
+
+void FixOedometer::restart(char *buf)
+{
+  auto state = reinterpret_cast<double *>(buf);
+  for (int w = 0; w < NWALL; w++) {
+    position[w] = state[w];
+    position0[w] = state[NWALL + w];
+    target[w] = state[2 * NWALL + w];
+    servo[w] = static_cast<int>(state[3 * NWALL + w]);
+  }
+  activated = static_cast<int>(state[4 * NWALL]);
+}

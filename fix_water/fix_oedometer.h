@@ -1,0 +1,74 @@
+/* fix oedometer: the six rigid, frictionless, axis-aligned walls of the oedometer.
+   Each wall contact carries the solid spring (PFC series stiffness of ball and wall)
+   and the water spring (K_w alone, "rigid", or Eq 18's series with K_wall, "series").
+   Each wall is fixed or servo-controlled to a normal stress (PFC servo, METHOD.md s.5).
+
+     fix ID group oedometer xlo X xhi X ylo Y yhi Y zlo Z zhi Z
+         kn_ball K kn_wall K [water rigid|series] [gain A] [vmax V]
+     fix_modify ID servo WALL STRESS_PA | fixed WALL | servo_tolerance REL
+         (WALL = xlo xhi ylo yhi zlo zhi or all)
+
+   Global vector (fix_modify energy yes adds the wall energy to pe):
+     1-6 wall positions, 7-12 normal forces (compression +), 13-18 normal stresses,
+     19 unbalanced-force ratio, 20 largest relative servo error, 21 wall contacts,
+     22 largest servo wall speed. Define this fix after gravity and before damping:
+     the unbalanced force is read before local damping changes it. */
+#ifdef FIX_CLASS
+#else
+
+#ifndef FIX_WATER_FIX_OEDOMETER_H
+#define FIX_WATER_FIX_OEDOMETER_H
+
+#include "fix.h"
+#include "water_property.h"
+
+namespace LAMMPS_NS {
+
+class FixOedometer : public Fix {
+ public:
+  static constexpr int NWALL = 6;
+  static constexpr int NVECTOR = 22;
+
+  FixOedometer(class LAMMPS *, int, char **);
+  ~FixOedometer() override;
+  int setmask() override;
+  void init() override;
+  void setup(int) override;
+  void post_force(int) override;
+  int modify_param(int, char **) override;
+  double compute_scalar() override;
+  double compute_vector(int) override;
+  void write_restart(FILE *) override;
+  void restart(char *) override;
+
+  void activate();    // record the wall positions the water compression is measured from
+
+  // Per-atom water stress of the wall contacts (same layout as PairWater::water_stress).
+  double **water_stress;
+
+ private:
+  double position[NWALL], position0[NWALL], target[NWALL];
+  int servo[NWALL];
+  double kn_ball, kn_wall, k_solid;    // k_solid: PFC series ball-wall stiffness
+  int water_series_flag;
+  double gain, vmax, servo_tolerance;
+  int activated;
+  int nmax;
+  WaterProperty water;
+
+  // reduced over ranks each step
+  double force[NWALL], ksum[NWALL], ncontact[NWALL];
+  double energy, unbalanced_ratio, speed_max;
+
+  void contact_forces();
+  void servo_walls();
+  double area(int) const;
+  double stress(int w) const { return force[w] / area(w); }
+  double servo_error() const;
+  int wall_index(const char *) const;
+};
+
+}    // namespace LAMMPS_NS
+
+#endif
+#endif

@@ -1,0 +1,50 @@
+/* Registers the water-element styles with LAMMPS (`plugin load fixwaterplugin.so`). */
+#include "lammpsplugin.h"
+
+#include "activate_water.h"
+#include "compute_water_stress_atom.h"
+#include "fix_oedometer.h"
+#include "pair_water.h"
+
+using namespace LAMMPS_NS;
+
+static Pair *pair_water_creator(LAMMPS *lmp) { return new PairWater(lmp); }
+static Fix *fix_oedometer_creator(LAMMPS *lmp, int narg, char **arg) { return new FixOedometer(lmp, narg, arg); }
+static Compute *compute_water_stress_creator(LAMMPS *lmp, int narg, char **arg)
+{
+  return new ComputeWaterStressAtom(lmp, narg, arg);
+}
+static Command *activate_water_creator(LAMMPS *lmp) { return new ActivateWater(lmp); }
+
+extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
+{
+  auto register_plugin = (lammpsplugin_regfunc) regfunc;
+  lammpsplugin_t plugin;
+  plugin.version = LAMMPS_VERSION_STRING;
+  plugin.author = "porewater developers";
+  plugin.handle = handle;
+
+  plugin.style = "pair";
+  plugin.name = "water";
+  plugin.info = "water element of Cui, Chan & Nouri (2017)";
+  plugin.creator.v1 = (lammpsplugin_factory1 *) &pair_water_creator;
+  (*register_plugin)(&plugin, lmp);
+
+  plugin.style = "fix";
+  plugin.name = "oedometer";
+  plugin.info = "six servo-controlled oedometer walls with water contacts";
+  plugin.creator.v2 = (lammpsplugin_factory2 *) &fix_oedometer_creator;
+  (*register_plugin)(&plugin, lmp);
+
+  plugin.style = "compute";
+  plugin.name = "water/stress/atom";
+  plugin.info = "per-atom water stress (Eq 36)";
+  plugin.creator.v2 = (lammpsplugin_factory2 *) &compute_water_stress_creator;
+  (*register_plugin)(&plugin, lmp);
+
+  plugin.style = "command";
+  plugin.name = "activate_water";
+  plugin.info = "record the water reference state";
+  plugin.creator.v1 = (lammpsplugin_factory1 *) &activate_water_creator;
+  (*register_plugin)(&plugin, lmp);
+}

@@ -1,0 +1,1 @@
+"""DEM pore-water pressure with water elements (Cui, Chan & Nouri 2017) on LAMMPS."""

@@ -1,0 +1,150 @@
+"""One LAMMPS instance: libmpi preload, plugin load, deck fragments from templates,
+per-atom K_w through lmp.numpy, and runs to verified equilibrium (fix halt)."""
+from __future__ import annotations
+
+import ctypes
+import math
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+TEMPLATES = ROOT / "decks" / "templates"
+PLUGIN = Path(os.environ.get("POREWATER_PLUGIN", ROOT / "build" / "fixwaterplugin.so"))
+
+# fix oedometer global vector, 1-based as LAMMPS numbers it (fix_water/fix_oedometer.h)
+WALLS = ("xlo", "xhi", "ylo", "yhi", "zlo", "zhi")
+F_POSITION, F_FORCE, F_STRESS = 1, 7, 13
+F_UNBALANCED, F_SERVO_ERROR, F_CONTACTS, F_SPEED = 19, 20, 21, 22
+
+
+class EngineError(RuntimeError):
+    """A LAMMPS error, named with the deck line or phase that caused it."""
+
+
+class EquilibriumError(EngineError):
+    """A stage hit its step cap without reaching verified equilibrium."""
+
+
+class InstabilityError(EngineError):
+    """The run blew up (non-finite state)."""
+
+
+def preload_mpi() -> None:
+    """The lammps wheel links libmpi.so.12 from the mpich wheel in the venv's lib/."""
+    for prefix in (sys.prefix, Path(sys.executable).resolve().parent.parent):
+        lib = Path(prefix) / "lib" / "libmpi.so.12"
+        if lib.exists():
+            ctypes.CDLL(str(lib), mode=ctypes.RTLD_GLOBAL)
+            return
+    raise EngineError("libmpi.so.12 not found in the virtual environment: install the mpich wheel")
+
+
+def render(name: str, **params) -> list[str]:
+    """A deck fragment decks/templates/NAME.lmp with {param} fields filled."""
+    text = (TEMPLATES / f"{name}.lmp").read_text()
+    lines = []
+    for raw in text.format_map(params).splitlines():
+        line = raw.split("#", 1)[0].strip()
+        if line:
+            lines.append(line)
+    return lines
+
+
+class Engine:
+    def __init__(self, log_file: str | os.PathLike | None = None):
+        preload_mpi()
+        from lammps import lammps
+
+        args = ["-log", str(log_file) if log_file else "none", "-screen", "none", "-nocite"]
+        self.lmp = lammps(cmdargs=args)
+        self.rank = self.lmp.extract_setting("world_rank")
+        self.nprocs = self.lmp.extract_setting("world_size")
+        self.phase = "start"
+        if not PLUGIN.exists():
+            raise EngineError(f"plugin {PLUGIN} is not built: run `make plugin`")
+        self.command(f"plugin load {PLUGIN}")
+
+    def close(self) -> None:
+        self.lmp.close()
+
+    # --- commands -------------------------------------------------------------------
+    def command(self, *lines: str) -> None:
+        for line in lines:
+            try:
+                self.lmp.command(line)
+            except Exception as exc:  # lammps raises its own exception types
+                raise EngineError(f"[{self.phase}] LAMMPS rejected `{line}`: {exc}") from None
+
+    def fragment(self, name: str, **params) -> None:
+        self.command(*render(name, **params))
+
+    # --- state ----------------------------------------------------------------------
+    @property
+    def step(self) -> int:
+        return int(self.lmp.extract_global("ntimestep"))
+
+    def atoms(self, name: str) -> np.ndarray:
+        """Per-atom array of the local atoms (writable view)."""
+        array = self.lmp.numpy.extract_atom(name)
+        if array is None:
+            raise EngineError(f"[{self.phase}] no per-atom property {name}")
+        return array[: self.lmp.extract_global("nlocal")]
+
+    def gather(self, name: str, count: int, integer: bool = False) -> np.ndarray:
+        """All atoms' values ordered by atom ID (collective under MPI)."""
+        data = self.lmp.gather_atoms(name, 0 if integer else 1, count)
+        array = np.ctypeslib.as_array(data).copy()
+        return array.reshape(-1, count) if count > 1 else array
+
+    def walls(self) -> dict[str, np.ndarray]:
+        """Wall positions (m), normal forces (N) and stresses (Pa), in WALLS order."""
+        v = [self.lmp.numpy.extract_fix("walls", 0, 1, i) for i in range(F_SPEED)]
+        return {
+            "position_m": np.array(v[F_POSITION - 1 : F_POSITION + 5]),
+            "force_n": np.array(v[F_FORCE - 1 : F_FORCE + 5]),
+            "stress_pa": np.array(v[F_STRESS - 1 : F_STRESS + 5]),
+            "unbalanced_ratio": v[F_UNBALANCED - 1],
+            "servo_error": v[F_SERVO_ERROR - 1],
+            "contacts": v[F_CONTACTS - 1],
+        }
+
+    def compute_array(self, cid: str) -> np.ndarray:
+        return np.array(self.lmp.numpy.extract_compute(cid, 0, 2), copy=True)
+
+    # --- runs -----------------------------------------------------------------------
+    def run_to_equilibrium(self, stage: str, max_steps: int) -> int:
+        """Run until fix halt sees the unbalanced-force ratio and every servo within
+        tolerance; raise EquilibriumError naming the stage if max_steps pass first."""
+        start = self.step
+        try:
+            self.lmp.command(f"run {max_steps}")
+        except Exception as exc:
+            raise EngineError(f"[{stage}] LAMMPS failed during the run: {exc}") from None
+        steps = self.step - start
+        state = self.walls()
+        values = np.concatenate([state["position_m"], state["stress_pa"],
+                                 [state["unbalanced_ratio"], state["servo_error"]]])
+        if not np.all(np.isfinite(values)):
+            raise InstabilityError(
+                f"[{stage}] the run blew up by step {self.step} (non-finite wall state): "
+                "the time step is likely above the stable limit of the stiffest contact")
+        halted = self.lmp.extract_variable("equilibrium") == 1.0
+        if not halted:
+            raise EquilibriumError(
+                f"[{stage}] no equilibrium within {steps} steps: unbalanced-force ratio "
+                f"{state['unbalanced_ratio']:.3g}, servo error {state['servo_error']:.3g}; "
+                "raise dem.max_steps or relax dem.unbalanced_ratio / dem.servo_tolerance")
+        return steps
+
+
+def critical_timestep(mass_kg: float, k_ball_ball: float, k_ball_wall: float,
+                      k_tangential: float) -> float:
+    """min sqrt(m_eff / k) over ball-ball (m/2), ball-wall (m) and tangential contacts
+    (m/2 reduced by rolling, 2/7, for solid spheres), stiffnesses including water."""
+    candidates = [math.sqrt(0.5 * mass_kg / k_ball_ball), math.sqrt(mass_kg / k_ball_wall)]
+    if k_tangential > 0:
+        candidates.append(math.sqrt(mass_kg / 7.0 / k_tangential))
+    return min(candidates)

@@ -1,0 +1,216 @@
+"""Runs a scene through its phases with checkpoints, resume and the final report."""
+from __future__ import annotations
+
+import json
+import shutil
+import sys
+import time
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from postproc import report
+from postproc.chain import row_layers
+
+from .phases import Oedometer
+from .records import Calibration, Layer, Seated, Stage, Undrained
+from .scene import Scene
+
+
+class RunExistsError(RuntimeError):
+    pass
+
+
+class Progress:
+    """tqdm bars on a terminal, plain log lines otherwise; silent off rank 0."""
+
+    def __init__(self, enabled: bool):
+        self.enabled = enabled
+        self.tty = enabled and sys.stderr.isatty()
+        self.bar = None
+
+    def log(self, text: str) -> None:
+        if not self.enabled:
+            return
+        if self.bar is not None:
+            self.bar.write(text)
+        else:
+            print(text, file=sys.stderr, flush=True)
+
+    def stages(self, total: int, done: int):
+        if self.tty:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, initial=done, desc="dissipate", unit="stage", file=sys.stderr)
+        return self
+
+    def advance(self, text: str) -> None:
+        if self.bar is not None:
+            self.bar.set_postfix_str(text)
+            self.bar.update(1)
+        else:
+            self.log(text)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
+
+
+def _load_record(state: Path, name: str):
+    path = state / f"{name}.json"
+    return json.loads(path.read_text()) if path.exists() else None
+
+
+def _prepare(out: Path, scene: Scene, resume: bool, force: bool) -> None:
+    finished = (out / "summary.json").exists()
+    started = (out / "state").exists()
+    if force:
+        for name in ("state", "dumps"):
+            shutil.rmtree(out / name, ignore_errors=True)
+        for name in ("summary.json", "stages.csv", "layers.csv", "calibration.json", "scene.json",
+                     "settlement.png", "pore_pressure.png"):
+            (out / name).unlink(missing_ok=True)
+    elif finished:
+        raise RunExistsError(f"{out} holds a finished run: choose another --out or pass --force")
+    elif started and not resume:
+        raise RunExistsError(f"{out} holds an unfinished run: pass --resume to continue it or --force to restart")
+    elif resume and started:
+        stored = json.loads((out / "scene.json").read_text())
+        if stored != json.loads(scene.model_dump_json()):
+            raise RunExistsError(f"--resume: the scene differs from the one {out} was started with")
+
+
+def run_scene(scene: Scene, out: Path, resume: bool = False, force: bool = False) -> dict:
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    t_start = time.perf_counter()
+    oed = None
+    try:
+        oed = Oedometer(scene, out)
+        progress = Progress(oed.is_root)
+        if oed.is_root:
+            _prepare(out, scene, resume, force)
+            report.write_json(out / "scene.json", json.loads(scene.model_dump_json()))
+        state = out / "state"
+        holding = None  # which checkpoint the engine holds now
+
+        seated = _load_record(state, "seated") if resume else None
+        if seated is None:
+            progress.log(f"pack: {scene.packing.kind} {scene.packing.lattice}, {scene.n_particles} particles")
+            oed.pack()
+            seated = Seated(**asdict(oed.seat()))
+            holding = "seated"
+            progress.log(f"seat: {seated.dem_steps} steps, porosity {seated.porosity:.4f}")
+        else:
+            seated = Seated(**seated["record"])
+
+        calibration = _load_record(state, "calibration") if resume else None
+        if calibration is None:
+            calibration = oed.calibrate(seated)
+            holding = None
+            progress.log(f"calibrate: m_v = {calibration.m_v_m2_n * 1e6:.5f} m2/MN, C_s = "
+                         f"{calibration.c_s_m2_n * 1e6:.5f} m2/MN, B = {calibration.b_value:.5f} "
+                         f"(1D {calibration.b_value_1d:.5f})")
+        else:
+            calibration = Calibration(**calibration)
+
+        undrained = _load_record(state, "undrained") if resume else None
+        if undrained is None:
+            undrained = oed.undrained(seated, calibration)
+            holding = "undrained"
+            progress.log(f"undrained: K_w = {undrained.k_w_undrained_n_m:.4g} N/m "
+                         f"({undrained.k_w_undrained_n_m / oed.k_ball:.1f} K_ball), u/increment = "
+                         f"{undrained.u_measured_pa / undrained.increment_pa:.5f} in {undrained.iterations} iterations")
+        else:
+            undrained = Undrained(**undrained["record"])
+
+        stages: list[Stage] = []
+        times = scene.dissipation.times_s
+        while resume and len(stages) < len(times):
+            rec = _load_record(state, f"stage_{len(stages) + 1:03d}")
+            if rec is None:
+                break
+            data = rec["record"]
+            data["layers"] = [Layer(**l) for l in data["layers"]]
+            stages.append(Stage(**data))
+        wanted = f"stage_{len(stages):03d}" if stages else "undrained"
+        if holding != wanted and len(stages) < len(times):
+            meta = _load_record(state, wanted)
+            oed.water_active, oed.k_w_max = meta["water_active"], meta["k_w_max"]
+            oed.restore(wanted)
+
+        progress.stages(len(times), len(stages))
+        for index in range(len(stages) + 1, len(times) + 1):
+            stage = oed.dissipate_stage(index, times[index - 1], undrained, calibration,
+                                        stages[-1] if stages else None)
+            stages.append(stage)
+            worst = max(abs(l.u_ratio - l.u_target_ratio) / l.u_target_ratio for l in stage.layers)
+            flags = sum(l.stop == "best_attainable" for l in stage.layers)
+            progress.advance(f"stage {index}: T_v = {stage.time_factor:.4f}, U = {stage.U_dem:.4f} "
+                             f"(Terzaghi {stage.U_terzaghi:.4f}), {stage.iterations} equilibrations, "
+                             f"worst layer {100 * worst:.2f} %{f', {flags} best_attainable' if flags else ''}")
+        progress.close()
+
+        summary = None
+        if oed.is_root:
+            summary = _report(oed, scene, out, seated, calibration, undrained, stages,
+                              time.perf_counter() - t_start)
+            progress.log(f"done: settlement error rms {100 * summary['settlement_rms_error']:.3f} %, max "
+                         f"{100 * summary['settlement_max_error']:.3f} % of s_f; wall {summary['wall_s_total']:.1f} s")
+        return summary
+    finally:
+        if oed is not None:
+            oed.engine.close()
+
+
+def _report(oed: Oedometer, scene: Scene, out: Path, seated: Seated, calibration: Calibration,
+            undrained: Undrained, stages: list[Stage], wall_s: float) -> dict:
+    stage_rows = pd.DataFrame([s.row() for s in stages])
+    layer_rows = pd.DataFrame([asdict(l) for s in stages for l in s.layers])
+    s_final = calibration.m_v_m2_n * undrained.u_initial_pa * undrained.height_m
+    extra = {}
+    chain = oed.chain()
+    if chain is not None:
+        _chain_columns(oed, chain, undrained, stage_rows, layer_rows)
+        extra["chain_u_max_error"] = float((layer_rows["u_ratio"] - layer_rows["u_chain_ratio"]).abs().max())
+        extra["chain_settlement_max_error"] = float(
+            ((stage_rows["settlement_m"] - stage_rows["settlement_chain_m"]).abs() / s_final).max())
+    calib = {**asdict(calibration), "k_w_undrained_n_m": undrained.k_w_undrained_n_m,
+             "u_initial_pa": undrained.u_initial_pa, "u_undrained_pa": undrained.u_measured_pa,
+             "c_v_m2_s": undrained.c_v_m2_s, "height_m": undrained.height_m,
+             "seated_porosity": seated.porosity, "scene": json.loads(scene.model_dump_json())}
+    mv_cf = calibration.m_v_closed_form_m2_n
+    steps = (seated.dem_steps + calibration.dem_steps + undrained.dem_steps + int(stage_rows["dem_steps"].sum()))
+    summary = report.summarize(stage_rows, layer_rows, s_final, {
+        "undrained_b_error": abs(undrained.u_measured_pa / undrained.increment_pa - calibration.b_target)
+        / calibration.b_target,
+        "m_v_error": abs(calibration.m_v_m2_n - mv_cf) / mv_cf if mv_cf else None,
+        "wall_s_total": wall_s,
+        "dem_steps_total": steps,
+        "n_particles": scene.n_particles,
+        "mpi_ranks": oed.engine.nprocs,
+        **extra,
+    })
+    report.write_outputs(out, calib, stage_rows, layer_rows, summary)
+    return summary
+
+
+def _chain_columns(oed, chain, undrained: Undrained, stage_rows: pd.DataFrame, layer_rows: pd.DataFrame):
+    """The lattice's closed form for the K_w each stage used (METHOD.md section 3)."""
+    nx, ny, nz = oed.scene.packing.lattice
+    w = undrained.walls_m
+    column_area = (w[1] - w[0]) * (w[3] - w[2]) / (nx * ny)
+    force = undrained.increment_pa * column_area
+    rows_layer = row_layers(nz, oed.scene.dissipation.layers)
+    kw0 = np.full(nz, undrained.k_w_undrained_n_m)
+    u0 = chain.layer_pore_pressure(kw0, force, rows_layer)
+    settle, ratios = [], []
+    for stage, group in layer_rows.groupby("stage", sort=True):
+        kw_rows = group.sort_values("layer")["k_w_n_m"].to_numpy()[rows_layer - 1]
+        ratios.extend(chain.layer_pore_pressure(kw_rows, force, rows_layer) / u0)
+        settle.append(chain.settlement(kw_rows, kw0, force))
+    layer_rows["u_chain_ratio"] = ratios
+    stage_rows["settlement_chain_m"] = settle

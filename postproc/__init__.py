@@ -1,0 +1,1 @@
+"""Post-processing on records and files; never imports LAMMPS."""
