@@ -68,7 +68,7 @@ FixOedometer::FixOedometer(LAMMPS *lmp, int narg, char **arg) :
   if (vmax <= 0.0) error->all(FLERR, "fix oedometer: vmax must be > 0");
 
   k_solid = kn_ball * kn_wall / (kn_ball + kn_wall);    // PFC: ball and wall in series
-  for (int w = 0; w < NWALL; w++) position0[w] = position[w];
+  for (int w = 0; w < NWALL; w++) position0[w] = measured[w] = position[w];
 
   scalar_flag = 1;
   vector_flag = 1;
@@ -141,11 +141,11 @@ void FixOedometer::activate()
   for (int w = 0; w < NWALL; w++) position0[w] = position[w];
 }
 
-double FixOedometer::area(int w) const
+double FixOedometer::area(int w, const double *walls) const
 {
   int a = axis_of(w);
   int b = (a + 1) % 3, c = (a + 2) % 3;
-  return (position[2 * b + 1] - position[2 * b]) * (position[2 * c + 1] - position[2 * c]);
+  return (walls[2 * b + 1] - walls[2 * b]) * (walls[2 * c + 1] - walls[2 * c]);
 }
 
 double FixOedometer::servo_error() const
@@ -181,6 +181,7 @@ void FixOedometer::contact_forces()
     memory->create(water_stress, nmax, 6, "oedometer:water_stress");
   }
   if (nlocal > 0) memset(&water_stress[0][0], 0, sizeof(double) * 6 * nlocal);
+  for (int w = 0; w < NWALL; w++) measured[w] = position[w];
 
   // local sums: force[6], ksum[6], ncontact[6], energy, sum |f|, atoms
   double local[3 * NWALL + 3] = {0.0};
@@ -239,7 +240,7 @@ void FixOedometer::servo_walls()
     if (!servo[w]) continue;
     double speed;
     if (ncontact[w] > 0.0)
-      speed = gain * area(w) / (ksum[w] * dt) * (stress(w) - target[w]);
+      speed = gain * area(w, measured) / (ksum[w] * dt) * (stress(w) - target[w]);
     else
       speed = -vmax;    // no contact yet: close in
     speed = MAX(-vmax, MIN(vmax, speed));
@@ -255,7 +256,7 @@ double FixOedometer::compute_scalar()
 
 double FixOedometer::compute_vector(int n)
 {
-  if (n < NWALL) return position[n];
+  if (n < NWALL) return measured[n];
   if (n < 2 * NWALL) return force[n - NWALL];
   if (n < 3 * NWALL) return stress(n - 2 * NWALL);
   if (n == 18) return unbalanced_ratio;
@@ -291,6 +292,7 @@ void FixOedometer::restart(char *buf)
   for (int w = 0; w < NWALL; w++) {
     position[w] = state[w];
     position0[w] = state[NWALL + w];
+    measured[w] = position[w];
     target[w] = state[2 * NWALL + w];
     servo[w] = static_cast<int>(state[3 * NWALL + w]);
   }

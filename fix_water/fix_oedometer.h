@@ -8,8 +8,8 @@
      fix_modify ID servo WALL STRESS_PA | fixed WALL | servo_tolerance REL
          (WALL = xlo xhi ylo yhi zlo zhi or all)
 
-   Global vector (fix_modify energy yes adds the wall energy to pe):
-     1-6 wall positions, 7-12 normal forces (compression +), 13-18 normal stresses,
+   Global vector (fix_modify energy yes adds the wall energy to pe), all from the last
+   force evaluation: 1-6 wall positions, 7-12 normal forces (compression +), 13-18 normal stresses,
      19 unbalanced-force ratio, 20 largest relative servo error, 21 wall contacts,
      22 largest servo wall speed. Define this fix after gravity and before damping:
      the unbalanced force is read before local damping changes it. */
@@ -48,6 +48,7 @@ class FixOedometer : public Fix {
 
  private:
   double position[NWALL], position0[NWALL], target[NWALL];
+  double measured[NWALL];    // wall positions the last forces were computed at
   int servo[NWALL];
   double kn_ball, kn_wall, k_solid;    // k_solid: PFC series ball-wall stiffness
   int water_series_flag;
@@ -62,8 +63,8 @@ class FixOedometer : public Fix {
 
   void contact_forces();
   void servo_walls();
-  double area(int) const;
-  double stress(int w) const { return force[w] / area(w); }
+  double area(int, const double *) const;
+  double stress(int w) const { return force[w] / area(w, measured); }
   double servo_error() const;
   int wall_index(const char *) const;
 };

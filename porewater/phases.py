@@ -17,7 +17,7 @@ from postproc.report import write_json
 from .engine import WALLS, Engine, EngineError, critical_timestep
 from .records import Calibration, Layer, Seated, Stage, Undrained
 from .scene import Scene
-from .solver import solve_bisection, solve_broyden, stiffness_from_beta
+from .solver import LayerSolution, solve_bisection, solve_broyden, stiffness_from_beta, warm_start
 
 
 def b_parameter(porosity: float, water_compressibility: float, skeleton_compressibility: float) -> float:
@@ -329,10 +329,10 @@ class Oedometer:
         if previous is None:
             beta0, jac = alpha.copy(), None  # Eq 35 with beta = alpha: the first guess
         else:
-            jac = np.asarray(previous.jacobian)
-            beta_prev = np.array([l.beta for l in previous.layers])
-            u_prev = np.array([l.u_ratio for l in previous.layers])
-            beta0 = np.clip(beta_prev + np.linalg.lstsq(jac, alpha - u_prev, rcond=None)[0], 0.0, 1.0)
+            prev = LayerSolution(np.array([l.beta for l in previous.layers]),
+                                 np.array([l.u_ratio for l in previous.layers]), [], 0,
+                                 np.asarray(previous.jacobian))
+            beta0, jac = warm_start(prev, alpha, d.absolute_floor), prev.jacobian
         if d.solver == "broyden":
             sol = solve_broyden(evaluate, alpha, beta0, jac, d.tolerance, d.absolute_floor,
                                 d.max_iterations, d.stall_iterations, on_iteration)

@@ -40,38 +40,48 @@ def _stops(u_ratio, alpha, tolerance, floor) -> list[str]:
             for e, a in zip(err, alpha)]
 
 
-REGULARIZATION = 0.01  # relative to the largest singular value of the Jacobian
+REGULARIZATION = 0.01  # Tikhonov damping, relative to the Jacobian's largest singular value
+BETA_MIN = 1e-8  # log(beta) needs a floor; K_w(1e-8) is dry for any practical K_w0
+FD_STEP = 0.1  # in log(beta)
 
 
-def finite_difference_jacobian(evaluate, beta, u, step: float = 0.05) -> np.ndarray:
-    """d(u/u0)/d(beta) by one-sided differences, stepping inside [0, 1]."""
-    jac = np.empty((len(u), len(beta)))
-    for k in range(len(beta)):
-        h = -step if beta[k] - step >= 0.0 else step
-        trial = beta.copy()
-        trial[k] += h
-        jac[:, k] = (evaluate(trial) - u) / h
-    return jac
+def warm_start(previous: LayerSolution, alpha, floor: float) -> np.ndarray:
+    """The next stage's first beta: one Newton step from the previous stage's solution
+    towards the new targets, on its carried Jacobian (in log(beta), see solve_broyden)."""
+    target = np.log(np.asarray(alpha, float) + floor) - np.log(np.maximum(previous.u_ratio, 0.0) + floor)
+    x = np.log(np.clip(previous.beta, BETA_MIN, 1.0))
+    return np.exp(x + _damped_step(previous.jacobian, target, x))
+
+
+def _damped_step(jac, rhs, x):
+    """argmin |J s - rhs|^2 + (REGULARIZATION |J|)^2 |s|^2 with log(BETA_MIN) <= x + s <= 0."""
+    damping = REGULARIZATION * np.linalg.norm(jac, 2)
+    a_aug = np.vstack([jac, damping * np.eye(len(x))])
+    b_aug = np.concatenate([rhs, np.zeros(len(x))])
+    return lsq_linear(a_aug, b_aug, bounds=(np.log(BETA_MIN) - x, -x)).x
 
 
 def solve_broyden(evaluate: Callable[[np.ndarray], np.ndarray], alpha, beta_start, jacobian,
                   tolerance: float, floor: float, max_iterations: int, stall_iterations: int,
                   on_iteration: Callable | None = None) -> LayerSolution:
-    """Joint secant solve: bounded least-squares Newton steps with backtracking on a
-    Broyden-updated Jacobian (finite differences when none is carried over).
+    """Joint secant solve in x = log(beta): bounded, lightly damped least-squares steps with
+    backtracking on a Broyden-updated Jacobian (finite differences when none is carried
+    over). The residual is log(u/u0 + floor) - log(alpha + floor): relative where alpha is
+    large, absolute below the floor, and far more linear in log(beta) than u in beta.
 
-    Steps minimise |u/u0 - alpha| with equal weights: where the targets are reachable
-    that is the root whatever the weights; where they are not, it is the fit that keeps
-    the mean pore pressure, so the settlement, closest to Terzaghi."""
+    Targets can be out of reach (one particle row per layer, early times: METHOD.md s.3).
+    When the residual stalls, the solve switches once to the plain |u/u0 - alpha| residual,
+    on a Jacobian measured anew, and polishes: that fit keeps the mean pore pressure, so the
+    settlement, closest to Terzaghi; a second stall ends the stage (best_attainable). The Jacobian handed back (and accepted) is d log(u + floor) / d log(beta)."""
     alpha = np.asarray(alpha, float)
     n_eval = 0
     last = None  # the beta the DEM holds now
 
-    def trial(beta):
+    def trial(x):
         nonlocal n_eval, last
         n_eval += 1
-        last = beta.copy()
-        u = evaluate(beta)
+        last = x.copy()
+        u = evaluate(np.exp(x))
         if on_iteration:
             on_iteration(n_eval, float(np.max(np.abs(_scaled(u, alpha, tolerance, floor)))))
         return u
@@ -79,38 +89,64 @@ def solve_broyden(evaluate: Callable[[np.ndarray], np.ndarray], alpha, beta_star
     def converged(u):
         return np.max(np.abs(_scaled(u, alpha, tolerance, floor))) <= 1.0
 
-    beta = np.clip(np.asarray(beta_start, float), 0.0, 1.0)
-    u = trial(beta)
-    jac = (finite_difference_jacobian(trial, beta, u) if jacobian is None and not converged(u)
-           else np.eye(len(alpha)) if jacobian is None else np.array(jacobian, float))
-    history = [float(np.linalg.norm(u - alpha))]
+    def log_residual(u):
+        return np.log(np.maximum(u, 0.0) + floor) - np.log(alpha + floor)
+
+    def fd_jacobian(x, u):
+        jac = np.empty((len(alpha), len(alpha)))
+        for k in range(len(alpha)):
+            probe = x.copy()
+            probe[k] -= FD_STEP
+            jac[:, k] = (log_residual(trial(probe)) - log_residual(u)) / -FD_STEP
+        return jac
+
+    x = np.log(np.clip(np.asarray(beta_start, float), BETA_MIN, 1.0))
+    u = trial(x)
+    fd_at = None  # where the Jacobian was last measured by finite differences
+    if jacobian is not None:
+        jac = np.array(jacobian, float)
+    elif converged(u):
+        jac = np.eye(len(alpha))
+    else:
+        jac, fd_at = fd_jacobian(x, u), x.copy()
+    polish = False  # False: log residual; True: plain residual (after a stall)
+    residual = log_residual
+    history = [float(np.linalg.norm(residual(u)))]
     stall = 0
-    while not converged(u) and n_eval < max_iterations and stall < stall_iterations:
-        # Tikhonov damping of the near-null directions (a layer much stiffer than its
-        # neighbours barely affects any pressure: its column of the Jacobian is ~0)
-        damping = REGULARIZATION * np.linalg.norm(jac, 2)
-        a_aug = np.vstack([jac, damping * np.eye(len(beta))])
-        b_aug = np.concatenate([alpha - u, np.zeros(len(beta))])
-        step = lsq_linear(a_aug, b_aug, bounds=(-beta, 1.0 - beta)).x
+    while not converged(u) and n_eval < max_iterations:
+        if stall >= stall_iterations:
+            if polish:
+                break
+            # switch to the plain residual on a Jacobian measured where the fit stands
+            polish, stall = True, 0
+            residual = lambda v: v - alpha  # noqa: E731
+            if not np.array_equal(x, fd_at):
+                jac, fd_at = fd_jacobian(x, u), x.copy()
+            history.append(float(np.linalg.norm(residual(u))))
+        # Jacobian of the residual in use; log residual: d log(u+f) = du / (u + f)
+        j = jac * (np.maximum(u, 0.0) + floor)[:, None] if polish else jac
+        step = _damped_step(j, -residual(u), x)
         if np.max(np.abs(step)) < 1e-9:
             break
         length = 1.0
         while True:  # backtracking along the step
-            beta_new = np.clip(beta + length * step, 0.0, 1.0)
-            u_new = trial(beta_new)
-            ds = beta_new - beta
-            jac += np.outer((u_new - u) - jac @ ds, ds) / (ds @ ds)  # Broyden's good update
-            better = np.linalg.norm(u_new - alpha) < np.linalg.norm(u - alpha)
+            x_new = np.clip(x + length * step, np.log(BETA_MIN), 0.0)
+            u_new = trial(x_new)
+            ds = x_new - x
+            dy = log_residual(u_new) - log_residual(u)
+            jac += np.outer(dy - jac @ ds, ds) / (ds @ ds)  # Broyden's good update
+            better = np.linalg.norm(residual(u_new)) < np.linalg.norm(residual(u))
             if better or length < 0.2 or n_eval >= max_iterations:
                 break
             length *= 0.5
-        norm_new = float(np.linalg.norm(u_new - alpha))
+        norm_new = float(np.linalg.norm(residual(u_new)))
         stall = 0 if norm_new < 0.97 * min(history) else stall + 1
         history.append(norm_new)
         if better:
-            beta, u = beta_new, u_new
-    if not np.array_equal(beta, last):
-        u = trial(beta)  # leave the DEM in the accepted state
+            x, u = x_new, u_new
+    if not np.array_equal(x, last):
+        u = trial(x)  # leave the DEM in the accepted state
+    beta = np.exp(x)
     return LayerSolution(beta, u, _stops(u, alpha, tolerance, floor), n_eval, jac, history)
 
 

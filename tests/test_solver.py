@@ -1,0 +1,77 @@
+"""The layer stiffness solver on the lattice's closed form (no DEM): converges where the
+Terzaghi targets are attainable, flags them where not, never runs past its cap."""
+import numpy as np
+import pytest
+
+from postproc import terzaghi
+from postproc.chain import Chain, row_layers
+from porewater.solver import solve_bisection, solve_broyden, stiffness_from_beta
+
+KB = 1.4e5
+KW0 = 600 * KB
+
+
+def make_problem(rows=5, layers=5):
+    chain = Chain(rows, 1.5e-3, KB, 7e5, 0.09)
+    rl = row_layers(rows, layers)
+    u0 = chain.layer_pore_pressure(np.full(rows, KW0), 0.9, rl)
+    calls = []
+
+    def evaluate(beta):
+        calls.append(beta.copy())
+        kw = stiffness_from_beta(beta, KW0, KB)[rl - 1]
+        return chain.layer_pore_pressure(kw, 0.9, rl) / u0
+
+    def targets(tv):
+        return np.array([terzaghi.layer_average_ratio(l / layers, (l + 1) / layers, tv) for l in range(layers)])
+
+    return evaluate, targets, calls
+
+
+def test_eq35_reduces_to_alpha_for_uniform_water():
+    evaluate, _, _ = make_problem()
+    for beta in (0.2, 0.7):
+        u = evaluate(np.full(5, beta))
+        assert np.allclose(u[1:-1], beta, rtol=2e-3)  # interior rows: all contacts share K_w
+
+
+def test_eq35_limits():
+    assert stiffness_from_beta(1.0, KW0, KB) == pytest.approx(KW0)
+    assert stiffness_from_beta(0.0, KW0, KB) == 0.0
+
+
+@pytest.mark.parametrize("tv", [0.3, 0.7, 1.2])
+def test_attainable_targets_converge(tv):
+    evaluate, targets, calls = make_problem()
+    alpha = targets(tv)
+    sol = solve_broyden(evaluate, alpha, alpha, None, 0.005, 5e-4, 30, 3)
+    assert all(s in ("tolerance", "floor") for s in sol.stop)
+    err = np.abs(sol.u_ratio - alpha)
+    assert np.all((err <= 0.005 * alpha) | (err <= 5e-4))
+    assert sol.iterations == len(calls) <= 30
+    assert np.allclose(evaluate(sol.beta), sol.u_ratio)  # the reported state is the last one held
+
+
+def test_early_targets_are_flagged_not_looped():
+    evaluate, targets, calls = make_problem()
+    alpha = targets(0.005)
+    sol = solve_broyden(evaluate, alpha, alpha, None, 0.005, 5e-4, 30, 2)
+    assert "best_attainable" in sol.stop
+    assert sol.iterations < 30  # the stall test, not the cap, stopped it
+    first = evaluate(alpha)
+    assert np.linalg.norm(sol.u_ratio - alpha) < np.linalg.norm(first - alpha)  # kept the best
+
+
+def test_cap_is_respected():
+    evaluate, targets, calls = make_problem()
+    alpha = targets(0.5)
+    sol = solve_broyden(evaluate, alpha, alpha, None, 1e-9, 1e-12, 7, 100)
+    assert len(calls) <= 8  # cap plus at most one re-evaluation of the best state
+
+
+def test_bisection_converges_on_uniform_problem():
+    """Bisection (Eqs 37-38) on layers that do not interact: the paper's setting."""
+    alpha = np.array([0.3, 0.55, 0.8])
+    sol = solve_bisection(lambda b: b**1.2, alpha, alpha, 0.005, 1e-4, 40, 40)
+    assert np.all(np.abs(sol.u_ratio - alpha) <= 0.005 * alpha)
+    assert all(s == "tolerance" for s in sol.stop)
