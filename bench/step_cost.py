@@ -31,9 +31,8 @@ def build(water: bool) -> tuple[Engine, float]:
         e.fragment("contacts", water_state="", kn_contact=0.5 * K_BALL, kt_contact=0.5 * K_BALL,
                    friction=0.5, skin_m=0.1 * RADIUS)
     else:  # the same solid contact without the overlay
-        e.command("pair_style granular",
-                  f"pair_coeff * * hooke {0.5 * K_BALL} 0.0 tangential linear_history {0.5 * K_BALL} 0.0 0.5 "
-                  "damping velocity", f"neighbor {0.1 * RADIUS} bin", "neigh_modify delay 0 every 1 check yes")
+        e.command(f"pair_style gran/hooke/history {0.5 * K_BALL} {0.5 * K_BALL} 0.0 0.0 0.5 0",
+                  "pair_coeff * *", f"neighbor {0.1 * RADIUS} bin", "neigh_modify delay 0 every 1 check yes")
     e.fragment("walls", **walls, kn_ball=K_BALL, kn_wall=K_WALL, wall_water="rigid", gain=0.5, vmax=1.0,
                servo_tolerance=1e-4)
     e.fragment("integrate", damping=0.7)

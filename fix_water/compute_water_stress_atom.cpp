@@ -1,12 +1,14 @@
 #include "compute_water_stress_atom.h"
 
 #include "atom.h"
+#include "comm.h"
 #include "error.h"
 #include "fix_oedometer.h"
 #include "force.h"
 #include "memory.h"
 #include "modify.h"
-#include "pair_water.h"
+#include "neigh_list.h"
+#include "neighbor.h"
 #include "update.h"
 
 #include <cstring>
@@ -14,11 +16,12 @@
 using namespace LAMMPS_NS;
 
 ComputeWaterStressAtom::ComputeWaterStressAtom(LAMMPS *lmp, int narg, char **arg) :
-    Compute(lmp, narg, arg), nmax(0), stress(nullptr), pair(nullptr), walls(nullptr)
+    Compute(lmp, narg, arg), nmax(0), stress(nullptr), list(nullptr), walls(nullptr)
 {
   if (narg != 3) error->all(FLERR, "compute water/stress/atom takes no arguments");
   peratom_flag = 1;
   size_peratom_cols = 6;
+  comm_reverse = 6;
 }
 
 ComputeWaterStressAtom::~ComputeWaterStressAtom()
@@ -28,10 +31,18 @@ ComputeWaterStressAtom::~ComputeWaterStressAtom()
 
 void ComputeWaterStressAtom::init()
 {
-  pair = dynamic_cast<PairWater *>(force->pair_match("^water", 0));
-  if (!pair) error->all(FLERR, "compute water/stress/atom needs pair_style water (in hybrid/overlay)");
+  if (!force->pair_match("^water", 0))
+    error->all(FLERR, "compute water/stress/atom needs pair_style water (in hybrid/overlay)");
+  if (!atom->radius_flag) error->all(FLERR, "compute water/stress/atom needs atom_style sphere");
+  water.find(lmp, "compute water/stress/atom");
   auto fixes = modify->get_fix_by_style("^oedometer$");
   walls = fixes.empty() ? nullptr : dynamic_cast<FixOedometer *>(fixes.front());
+  neighbor->add_request(this, NeighConst::REQ_SIZE | NeighConst::REQ_OCCASIONAL);
+}
+
+void ComputeWaterStressAtom::init_list(int /*id*/, NeighList *ptr)
+{
+  list = ptr;
 }
 
 void ComputeWaterStressAtom::compute_peratom()
@@ -44,19 +55,58 @@ void ComputeWaterStressAtom::compute_peratom()
     array_atom = stress;
   }
   int nlocal = atom->nlocal;
-  int *mask = atom->mask;
-  // Both sources hold values from the last force evaluation (none before the first run).
-  double **from_pair = pair->water_stress;
-  double **from_walls = walls ? walls->water_stress : nullptr;
-  for (int i = 0; i < nlocal; i++)
-    for (int k = 0; k < 6; k++) {
-      double s = 0.0;
-      if (mask[i] & groupbit) {
-        if (from_pair) s += from_pair[i][k];
-        if (from_walls) s += from_walls[i][k];
-      }
-      stress[i][k] = s;
+  int newton_pair = force->newton_pair;
+  int nall = nlocal + (newton_pair ? atom->nghost : 0);
+  if (nall > 0) memset(&stress[0][0], 0, sizeof(double) * 6 * nall);
+
+  neighbor->build_one(list);
+  double **x = atom->x;
+  double *radius = atom->radius;
+  for (int ii = 0; ii < list->inum; ii++) {
+    int i = list->ilist[ii];
+    int *jlist = list->firstneigh[i];
+    for (int jj = 0; jj < list->numneigh[i]; jj++) {
+      int j = jlist[jj] & NEIGHMASK;
+      double del[3] = {x[i][0] - x[j][0], x[i][1] - x[j][1], x[i][2] - x[j][2]};
+      double r, delta, fwater;
+      if (!water_contact(del, water.x0[i], water.x0[j], radius[i] + radius[j], water.kw[i], water.kw[j], r,
+                         delta, fwater))
+        continue;
+      double n[3] = {del[0] / r, del[1] / r, del[2] / r};
+      double nn[6] = {n[0] * n[0], n[1] * n[1], n[2] * n[2], n[0] * n[1], n[0] * n[2], n[1] * n[2]};
+      double si = (radius[i] - 0.5 * delta) * fwater;    // Eq 36 branch x fw
+      double sj = (radius[j] - 0.5 * delta) * fwater;
+      for (int k = 0; k < 6; k++) stress[i][k] += si * nn[k];
+      if (newton_pair || j < nlocal)
+        for (int k = 0; k < 6; k++) stress[j][k] += sj * nn[k];
     }
+  }
+  if (newton_pair) comm->reverse_comm(this);
+
+  // wall contacts, tallied by fix oedometer at the last force evaluation
+  int *mask = atom->mask;
+  for (int i = 0; i < nlocal; i++) {
+    if (!(mask[i] & groupbit)) {
+      for (int k = 0; k < 6; k++) stress[i][k] = 0.0;
+    } else if (walls && walls->water_stress) {
+      for (int k = 0; k < 6; k++) stress[i][k] += walls->water_stress[i][k];
+    }
+  }
+}
+
+int ComputeWaterStressAtom::pack_reverse_comm(int n, int first, double *buf)
+{
+  int m = 0;
+  for (int i = first; i < first + n; i++)
+    for (int k = 0; k < 6; k++) buf[m++] = stress[i][k];
+  return m;
+}
+
+void ComputeWaterStressAtom::unpack_reverse_comm(int n, int *list, double *buf)
+{
+  int m = 0;
+  for (int i = 0; i < n; i++)
+    for (int k = 0; k < 6; k++) stress[list[i]][k] += buf[m++];
 }
 
 double ComputeWaterStressAtom::memory_usage()

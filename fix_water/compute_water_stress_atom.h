@@ -1,7 +1,9 @@
 /* compute ID group water/stress/atom: per-atom water stress, the sum of Eq 36 without
-   the (1-n)/V_m factor, over ball-ball (pair water) and ball-wall (fix oedometer)
-   contacts. Six columns xx yy zz xy xz yz, compression positive (N m). Sum it per
-   layer with compute reduce/chunk. */
+   the (1-n)/V_m factor, over ball-ball contacts (the water law of pair water, evaluated
+   here on an occasional neighbour list, so the force loop stays lean) and ball-wall
+   contacts (fix oedometer). Six columns xx yy zz xy xz yz, compression positive (N m).
+   The branch runs from the centre to the middle of the overlap (ball-ball) or to the
+   wall plane. Sum it per layer with compute reduce/chunk. */
 #ifdef COMPUTE_CLASS
 #else
 
@@ -9,6 +11,7 @@
 #define FIX_WATER_COMPUTE_WATER_STRESS_ATOM_H
 
 #include "compute.h"
+#include "water_property.h"
 
 namespace LAMMPS_NS {
 
@@ -17,14 +20,18 @@ class ComputeWaterStressAtom : public Compute {
   ComputeWaterStressAtom(class LAMMPS *, int, char **);
   ~ComputeWaterStressAtom() override;
   void init() override;
+  void init_list(int, class NeighList *) override;
   void compute_peratom() override;
+  int pack_reverse_comm(int, int, double *) override;
+  void unpack_reverse_comm(int, int *, double *) override;
   double memory_usage() override;
 
  private:
   int nmax;
   double **stress;
-  class PairWater *pair;
+  class NeighList *list;
   class FixOedometer *walls;
+  WaterProperty water;
 };
 
 }    // namespace LAMMPS_NS

@@ -14,24 +14,20 @@
 
 using namespace LAMMPS_NS;
 
-PairWater::PairWater(LAMMPS *lmp) :
-    Pair(lmp), water_stress(nullptr), activated(0), nmax(0), cut_global(0.0)
+PairWater::PairWater(LAMMPS *lmp) : Pair(lmp), activated(0), cut_global(0.0)
 {
   single_enable = 0;
   finitecutflag = 1;
   restartinfo = 0;
-  comm_reverse = 6;
 }
 
 PairWater::~PairWater()
 {
-  memory->destroy(water_stress);
   if (allocated) {
     memory->destroy(setflag);
     memory->destroy(cutsq);
   }
 }
-
 void PairWater::allocate()
 {
   allocated = 1;
@@ -80,19 +76,9 @@ double PairWater::init_one(int i, int j)
   return cut_global;
 }
 
-void PairWater::grow_stress()
-{
-  if (atom->nmax > nmax) {
-    memory->destroy(water_stress);
-    nmax = atom->nmax;
-    memory->create(water_stress, nmax, 6, "pair:water_stress");
-  }
-}
-
 void PairWater::compute(int eflag, int vflag)
 {
   ev_init(eflag, vflag);
-  grow_stress();
 
   double **x = atom->x;
   double **f = atom->f;
@@ -101,79 +87,26 @@ void PairWater::compute(int eflag, int vflag)
   double **x0 = water.x0;
   int nlocal = atom->nlocal;
   int newton_pair = force->newton_pair;
-  int nall = nlocal + (newton_pair ? atom->nghost : 0);
-  memset(&water_stress[0][0], 0, sizeof(double) * 6 * nall);
 
-  int inum = list->inum;
-  int *ilist = list->ilist;
-  int *numneigh = list->numneigh;
-  int **firstneigh = list->firstneigh;
-
-  for (int ii = 0; ii < inum; ii++) {
-    int i = ilist[ii];
-    int *jlist = firstneigh[i];
-    for (int jj = 0; jj < numneigh[i]; jj++) {
+  for (int ii = 0; ii < list->inum; ii++) {
+    int i = list->ilist[ii];
+    int *jlist = list->firstneigh[i];
+    for (int jj = 0; jj < list->numneigh[i]; jj++) {
       int j = jlist[jj] & NEIGHMASK;
-      double kwc = water_series(kw[i], kw[j]);
-      if (kwc == 0.0) continue;
       double del[3] = {x[i][0] - x[j][0], x[i][1] - x[j][1], x[i][2] - x[j][2]};
-      double rsq = del[0] * del[0] + del[1] * del[1] + del[2] * del[2];
-      double radsum = radius[i] + radius[j];
-      if (rsq >= radsum * radsum) continue;
-
-      double r = sqrt(rsq);
-      double delta = radsum - r;
-      double d0[3] = {x0[i][0] - x0[j][0], x0[i][1] - x0[j][1], x0[i][2] - x0[j][2]};
-      double r0 = sqrt(d0[0] * d0[0] + d0[1] * d0[1] + d0[2] * d0[2]);
-      double c = MIN(delta, r0 - r);    // compression since activation (METHOD.md s.1)
-      double fwater = kwc * c;          // Eqs 17-20, repulsive when positive
+      double r, delta, fwater;
+      if (!water_contact(del, x0[i], x0[j], radius[i] + radius[j], kw[i], kw[j], r, delta, fwater))
+        continue;
       double fpair = fwater / r;
-
-      f[i][0] += del[0] * fpair;
-      f[i][1] += del[1] * fpair;
-      f[i][2] += del[2] * fpair;
-      if (newton_pair || j < nlocal) {
-        f[j][0] -= del[0] * fpair;
-        f[j][1] -= del[1] * fpair;
-        f[j][2] -= del[2] * fpair;
-      }
-
-      // Eq 36: branch from centre to the middle of the overlap, times F_w n n.
-      double n[3] = {del[0] / r, del[1] / r, del[2] / r};
-      double nn[6] = {n[0] * n[0], n[1] * n[1], n[2] * n[2], n[0] * n[1], n[0] * n[2], n[1] * n[2]};
-      double si = (radius[i] - 0.5 * delta) * fwater;
-      double sj = (radius[j] - 0.5 * delta) * fwater;
-      for (int k = 0; k < 6; k++) water_stress[i][k] += si * nn[k];
+      for (int k = 0; k < 3; k++) f[i][k] += del[k] * fpair;
       if (newton_pair || j < nlocal)
-        for (int k = 0; k < 6; k++) water_stress[j][k] += sj * nn[k];
-
+        for (int k = 0; k < 3; k++) f[j][k] -= del[k] * fpair;
       if (evflag) {
-        double evdwl = eflag ? 0.5 * kwc * c * c : 0.0;
+        double kwc = water_series(kw[i], kw[j]);
+        double evdwl = eflag ? 0.5 * fwater * fwater / kwc : 0.0;    // 1/2 K_w,c c^2
         ev_tally(i, j, nlocal, newton_pair, evdwl, 0.0, fpair, del[0], del[1], del[2]);
       }
     }
   }
-
-  if (newton_pair) comm->reverse_comm(this);
   if (vflag_fdotr) virial_fdotr_compute();
-}
-
-int PairWater::pack_reverse_comm(int n, int first, double *buf)
-{
-  int m = 0;
-  for (int i = first; i < first + n; i++)
-    for (int k = 0; k < 6; k++) buf[m++] = water_stress[i][k];
-  return m;
-}
-
-void PairWater::unpack_reverse_comm(int n, int *list, double *buf)
-{
-  int m = 0;
-  for (int i = 0; i < n; i++)
-    for (int k = 0; k < 6; k++) water_stress[list[i]][k] += buf[m++];
-}
-
-double PairWater::memory_usage()
-{
-  return 6.0 * nmax * sizeof(double);
 }

@@ -26,25 +26,15 @@ class PairWater : public Pair {
   void coeff(int, char **) override;
   void init_style() override;
   double init_one(int, int) override;
-  int pack_reverse_comm(int, int, double *) override;
-  void unpack_reverse_comm(int, int *, double *) override;
-  double memory_usage() override;
 
   void activate() { activated = 1; }
-  int is_activated() const { return activated; }
-
-  // Per-atom water stress, sum over contacts of |x_c - x_p| F_w n n (Eq 36 without
-  // (1-n)/V_m), compression positive, columns xx yy zz xy xz yz (N m).
-  double **water_stress;
 
  private:
   WaterProperty water;
   int activated;
-  int nmax;
   double cut_global;
 
   void allocate();
-  void grow_stress();
 };
 
 }    // namespace LAMMPS_NS

@@ -5,6 +5,8 @@
 
 #include "pointers.h"
 
+#include <cmath>
+
 namespace LAMMPS_NS {
 
 struct WaterProperty {
@@ -21,6 +23,25 @@ struct WaterProperty {
 inline double water_series(double kw_a, double kw_b)
 {
   return (kw_a > 0.0 && kw_b > 0.0) ? kw_a * kw_b / (kw_a + kw_b) : 0.0;
+}
+
+// The water spring of one ball-ball contact (Eqs 17-20, METHOD.md s.1). del = x_i - x_j.
+// Returns false when the spheres do not overlap or either side is dry; else the distance
+// r, the overlap delta and the water force (repulsive when positive: c < 0 is suction).
+inline bool water_contact(const double *del, const double *x0i, const double *x0j, double radsum,
+                          double kwi, double kwj, double &r, double &delta, double &fwater)
+{
+  double kwc = water_series(kwi, kwj);
+  if (kwc == 0.0) return false;
+  double rsq = del[0] * del[0] + del[1] * del[1] + del[2] * del[2];
+  if (rsq >= radsum * radsum) return false;
+  r = sqrt(rsq);
+  delta = radsum - r;
+  double d0[3] = {x0i[0] - x0j[0], x0i[1] - x0j[1], x0i[2] - x0j[2]};
+  double r0 = sqrt(d0[0] * d0[0] + d0[1] * d0[1] + d0[2] * d0[2]);
+  double c = delta < r0 - r ? delta : r0 - r;    // compression since activation
+  fwater = kwc * c;
+  return true;
 }
 
 }    // namespace LAMMPS_NS

@@ -67,6 +67,11 @@ class Engine:
             raise EngineError(f"plugin {PLUGIN} is not built: run `make plugin`")
         self.command(f"plugin load {PLUGIN}")
 
+    def barrier(self) -> None:
+        """Wait for every rank (a collective call): rank 0 may still be writing files,
+        and a rank that exits first takes the others down with it."""
+        self.lmp.gather_atoms("id", 0, 1)
+
     def close(self) -> None:
         self.lmp.close()
 

@@ -147,11 +147,15 @@ def run_scene(scene: Scene, out: Path, resume: bool = False, force: bool = False
             stage = oed.dissipate_stage(index, times[index - 1], undrained, calibration,
                                         stages[-1] if stages else None)
             stages.append(stage)
-            worst = max(abs(l.u_ratio - l.u_target_ratio) / l.u_target_ratio for l in stage.layers)
+            worst = max((abs(l.u_ratio - l.u_target_ratio) / l.u_target_ratio for l in stage.layers
+                         if l.stop != "floor"), default=0.0)
             flags = sum(l.stop == "best_attainable" for l in stage.layers)
+            floors = sum(l.stop == "floor" for l in stage.layers)
             progress.advance(f"stage {index}: T_v = {stage.time_factor:.4f}, U = {stage.U_dem:.4f} "
                              f"(Terzaghi {stage.U_terzaghi:.4f}), {stage.iterations} equilibrations, "
-                             f"worst layer {100 * worst:.2f} %{f', {flags} best_attainable' if flags else ''}")
+                             f"worst layer {100 * worst:.2f} %"
+                             f"{f', {floors} at the floor' if floors else ''}"
+                             f"{f', {flags} best_attainable' if flags else ''}")
         progress.close()
 
         summary = None
@@ -160,6 +164,7 @@ def run_scene(scene: Scene, out: Path, resume: bool = False, force: bool = False
                               time.perf_counter() - t_start)
             progress.log(f"done: settlement error rms {100 * summary['settlement_rms_error']:.3f} %, max "
                          f"{100 * summary['settlement_max_error']:.3f} % of s_f; wall {summary['wall_s_total']:.1f} s")
+        oed.engine.barrier()
         return summary
     finally:
         if oed is not None:

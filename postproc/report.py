@@ -34,15 +34,19 @@ def write_csv(path: Path, frame: pd.DataFrame) -> None:
 def summarize(stages: pd.DataFrame, layers: pd.DataFrame, s_final_m: float, extra: dict) -> dict:
     err = (stages["settlement_m"] - stages["settlement_terzaghi_m"]).abs() / s_final_m
     late = stages["time_factor"] >= 0.2
-    layer_err = (layers["u_ratio"] - layers["u_target_ratio"]).abs() / layers["u_target_ratio"]
-    attainable = layers["stop"] != "best_attainable"
+    abs_err = (layers["u_ratio"] - layers["u_target_ratio"]).abs()
+    layer_err = abs_err / layers["u_target_ratio"]
+    by_tolerance = layers["stop"] == "tolerance"
+    by_floor = layers["stop"] == "floor"
     return {
         "settlement_rms_error": float(np.sqrt(np.mean(err**2))),
         "settlement_max_error": float(err.max()),
         "settlement_max_error_tv_ge_0_2": float(err[late].max()) if late.any() else None,
-        "layer_u_max_error": float(layer_err.max()),
-        "layer_u_max_error_attainable": float(layer_err[attainable].max()) if attainable.any() else None,
-        "layers_best_attainable": int((~attainable).sum()),
+        "layer_u_max_error": float(layer_err.max()),  # all layers, flagged ones included
+        "layer_u_max_error_tolerance": float(layer_err[by_tolerance].max()) if by_tolerance.any() else None,
+        "layer_u_max_abs_error_floor": float(abs_err[by_floor].max()) if by_floor.any() else None,
+        "layers_best_attainable": int((layers["stop"] == "best_attainable").sum()),
+        "layers_total": int(len(layers)),
         "s_final_m": s_final_m,
         **extra,
     }

@@ -147,8 +147,7 @@ def test_missing_property_is_an_error():
     e = Engine()
     e.fragment("system", newton="on", box_lo_x=-1, box_hi_x=1, box_lo_y=-1, box_hi_y=1, box_lo_z=-1, box_hi_z=1)
     e.command("create_atoms 1 single 0 0 0", "set atom 1 diameter 0.003 density 2650",
-              "pair_style hybrid/overlay granular water",
-              "pair_coeff * * granular hooke 7e4 0.0 tangential linear_history 7e4 0.0 0.5 damping velocity",
-              "pair_coeff * * water", "fix integrate all nve/sphere")
+              "pair_style hybrid/overlay gran/hooke/history 7e4 7e4 0.0 0.0 0.5 0 water",
+              "pair_coeff * * gran/hooke/history", "pair_coeff * * water", "fix integrate all nve/sphere")
     with pytest.raises(EngineError, match="fix property/atom d_kw d2_x0 3 ghost yes"):
         e.command("run 0")
