@@ -31,16 +31,16 @@ inline double water_series(double kw_a, double kw_b)
 inline bool water_contact(const double *del, const double *x0i, const double *x0j, double radsum,
                           double kwi, double kwj, double &r, double &delta, double &fwater)
 {
-  double kwc = water_series(kwi, kwj);
-  if (kwc == 0.0) return false;
   double rsq = del[0] * del[0] + del[1] * del[1] + del[2] * del[2];
-  if (rsq >= radsum * radsum) return false;
+  if (rsq >= radsum * radsum || kwi <= 0.0 || kwj <= 0.0) return false;
   r = sqrt(rsq);
   delta = radsum - r;
   double d0[3] = {x0i[0] - x0j[0], x0i[1] - x0j[1], x0i[2] - x0j[2]};
-  double r0 = sqrt(d0[0] * d0[0] + d0[1] * d0[1] + d0[2] * d0[2]);
-  double c = delta < r0 - r ? delta : r0 - r;    // compression since activation
-  fwater = kwc * c;
+  double r0sq = d0[0] * d0[0] + d0[1] * d0[1] + d0[2] * d0[2];
+  // compression since activation, c = min(delta, r0 - r); r0 >= radsum means delta
+  double c = r0sq >= radsum * radsum ? delta : sqrt(r0sq) - r;
+  if (c > delta) c = delta;
+  fwater = kwi * kwj / (kwi + kwj) * c;    // Eq 18 series
   return true;
 }
 
