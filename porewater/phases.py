@@ -108,17 +108,26 @@ class Oedometer:
                                                          "k_w_max": self.k_w_max, "record": record})
 
     # --- time step and water stiffness ---------------------------------------------
-    def _timestep(self, k_w_max: float) -> float:
+    def _timestep(self, k_w_max: float, safety: float | None = None) -> float:
         """dt = safety * min sqrt(m_eff / k_total), water included (METHOD.md s.5)."""
         k_wall_water = (k_w_max * self.k_wall / (k_w_max + self.k_wall)
                         if self.scene.contact.wall_water == "series" and k_w_max > 0 else k_w_max)
         dt = critical_timestep(self.mass, 0.5 * self.k_ball + 0.5 * k_w_max,
                                self.k_ball_wall + k_wall_water, self.k_tangential)
-        return self.scene.dem.timestep_safety * dt
+        return (self.scene.dem.timestep_safety if safety is None else safety) * dt
 
     def set_timestep(self) -> None:
-        scaled = self.scene.dem.density_scaling
-        self.dt = self._timestep(0.0 if scaled else self.k_w_max)
+        """Follows the stiffest contact whenever K_w changes (density scaling keeps it dry)."""
+        k_w = 0.0 if self.scene.dem.density_scaling else self.k_w_max
+        fixed = self.scene.dem.timestep_s
+        if fixed is None:
+            self.dt = self._timestep(k_w)
+        else:
+            limit = self._timestep(k_w, safety=1.0)
+            if fixed > limit:
+                raise EngineError(f"[{self.engine.phase}] dem.timestep_s = {fixed:.4g} s is above the stable "
+                                  f"limit {limit:.4g} s of the stiffest contact (K_w max {self.k_w_max:.4g} N/m)")
+            self.dt = fixed
         self.engine.command(f"timestep {self.dt:.10g}")
 
     def set_water_stiffness(self, k_w_layers) -> None:
@@ -272,8 +281,10 @@ class Oedometer:
         self.water_active = True
         self.assign_layers(self.walls()["position_m"])
         b = calibration.b_target
-        k_w = self.k_ball * b / (1.0 - b)  # exact for uniform linear contacts
         steps, iterations = 0, 0
+        if s.contact.wall_water == "series":
+            steps += self._series_reachable(b, seated_stress)
+        k_w = self.k_ball * b / (1.0 - b)  # exact for uniform linear contacts
         for iterations in range(1, s.undrained.max_iterations + 1):
             self.set_water_stiffness(np.full(s.dissipation.layers, k_w))
             n_steps, w = self._load(f"undrained K_w iteration {iterations}", "z")
@@ -296,6 +307,20 @@ class Oedometer:
                            iterations, steps, time.perf_counter() - t0, c_v)
         self.checkpoint("undrained", asdict(record))
         return record
+
+    def _series_reachable(self, b: float, seated_stress) -> int:
+        """With Eq 18's series form at the walls the water's share is capped however stiff
+        the water (METHOD.md s.1): measure the cap with very stiff water, stop if B is above."""
+        self.set_water_stiffness(np.full(self.scene.dissipation.layers, 1e4 * (self.k_ball + self.k_wall)))
+        steps, w = self._load("undrained: reachable B with series wall water", "z")
+        share = self.sample_pore_pressure(self.porosity(w["position_m"])) / self.stress_in_measure(
+            w["stress_pa"] - seated_stress)
+        if b >= share:
+            raise EngineError(
+                f"[undrained] target B = {b:.5f} is above {share:.5f}, the most the water can carry "
+                "with contact.wall_water = \"series\" (Eq 18 caps the wall contacts at K_wall): use "
+                "\"rigid\" (METHOD.md section 1) or set load.b_value below the cap")
+        return steps
 
     def layer_bounds(self, undrained: Undrained) -> list[tuple[float, float]]:
         """(z_bottom, z_top) of each layer, layer 1 on top, at the end of undrained loading."""

@@ -75,6 +75,7 @@ class Undrained(_Section):
 
 class Dem(_Section):
     timestep_safety: Annotated[float, Field(gt=0, le=1)] = 0.6
+    timestep_s: Positive | None = None  # a fixed step instead; above the stable limit: error
     local_damping: Annotated[float, Field(ge=0, lt=1)] = 0.7  # fix damping/cundall
     unbalanced_ratio: Positive = 1e-4  # mean unbalanced / mean contact force
     servo_tolerance: Positive = 2e-4  # |sigma - target| / target on servo walls

@@ -151,3 +151,15 @@ def test_missing_property_is_an_error():
               "pair_coeff * * gran/hooke/history", "pair_coeff * * water", "fix integrate all nve/sphere")
     with pytest.raises(EngineError, match="fix property/atom d_kw d2_x0 3 ghost yes"):
         e.command("run 0")
+
+
+def test_virial_and_stress_atom_include_water():
+    """Pair water tallies its virial: compute stress/atom sums to -(r_ij . F_ij) for the
+    contact, solid and water together (both pair styles tally)."""
+    e = pair(gap_m=-2e-5, friction=0.0)
+    activate(e, (4e6, 4e6), move_second_x=D - 3e-5)
+    e.command("compute sa all stress/atom NULL pair", "compute sasum all reduce sum c_sa[1]",
+              "thermo_style custom step c_sasum", "run 0")
+    total = e.lmp.extract_compute("sasum", 0, 0)
+    force = K_BB * 3e-5 + 2e6 * 1e-5  # solid on the whole overlap, water since activation
+    assert total == pytest.approx(-(D - 3e-5) * force, rel=1e-10)

@@ -57,3 +57,22 @@ def test_cli_rejects_bad_key_before_any_dem(tmp_path):
     assert r.returncode == 2
     assert "fluid.colour: unknown key" in r.stderr
     assert not (tmp_path / "x").exists()
+
+
+def test_series_wall_water_above_its_cap_stops_with_the_cap(tmp_path):
+    """METHOD.md s.1: Eq 18's series form caps the water's share at the walls; for Table 1
+    on 5 rows the most B can be is 0.971, below Eq 23's B, so the run must stop and say so."""
+    r = subprocess.run([sys.executable, str(ROOT / "run.py"), "mini_loose", "--out", str(tmp_path / "s"),
+                        "--set", "contact.wall_water=series"], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 2
+    assert "the most the water can carry" in r.stderr
+    cap = float(r.stderr.split("is above ")[1].split(",")[0])
+    assert cap == pytest.approx(0.971, abs=1e-3)
+    assert not (tmp_path / "s" / "summary.json").exists()
+
+
+def test_fixed_timestep_above_the_stable_limit_is_an_error(tmp_path):
+    r = subprocess.run([sys.executable, str(ROOT / "run.py"), "mini_loose", "--out", str(tmp_path / "t"),
+                        "--set", "dem.timestep_s=1e-4"], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 2
+    assert "dem.timestep_s = 0.0001 s is above the stable limit" in r.stderr
