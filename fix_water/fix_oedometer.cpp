@@ -127,6 +127,12 @@ int FixOedometer::modify_param(int narg, char **arg)
     servo_tolerance = utils::numeric(FLERR, arg[1], false, lmp);
     return 2;
   }
+  if (strcmp(arg[0], "vmax") == 0) {
+    if (narg < 2) error->all(FLERR, "fix_modify {}: vmax needs a value", id);
+    vmax = utils::numeric(FLERR, arg[1], false, lmp);
+    if (vmax <= 0.0) error->all(FLERR, "fix_modify {}: vmax must be > 0", id);
+    return 2;
+  }
   if (strcmp(arg[0], "gain") == 0) {
     if (narg < 2) error->all(FLERR, "fix_modify {}: gain needs a value", id);
     gain = utils::numeric(FLERR, arg[1], false, lmp);

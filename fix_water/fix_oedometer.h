@@ -5,7 +5,7 @@
 
      fix ID group oedometer xlo X xhi X ylo Y yhi Y zlo Z zhi Z
          kn_ball K kn_wall K [water rigid|series] [gain A] [vmax V]
-     fix_modify ID servo WALL STRESS_PA | fixed WALL | servo_tolerance REL
+     fix_modify ID servo WALL STRESS_PA | fixed WALL | servo_tolerance REL | vmax V | gain A
          (WALL = xlo xhi ylo yhi zlo zhi or all)
 
    Global vector (fix_modify energy yes adds the wall energy to pe), all from the last
