@@ -28,11 +28,10 @@ def b_parameter(porosity: float, water_compressibility: float, skeleton_compress
 class Oedometer:
     """One scene on one engine. Files go to out_dir (rank 0 only)."""
 
-    def __init__(self, scene: Scene, out_dir: Path, log=print):
+    def __init__(self, scene: Scene, out_dir: Path):
         self.scene = scene
         self.out = Path(out_dir)
         self.state_dir = self.out / "state"
-        self.log = log
         self.engine = Engine(log_file=self.out / "lammps.log")
         self.is_root = self.engine.rank == 0
         p, c = scene.packing, scene.contact
@@ -293,6 +292,9 @@ class Oedometer:
             increment = self.stress_in_measure(w["stress_pa"] - seated_stress)
             u = self.sample_pore_pressure(n)
             ratio = u / increment
+            if not 0.0 < ratio < 1.0:
+                raise EngineError(f"[undrained] the water carries {ratio:.4g} of the increment with K_w = "
+                                  f"{k_w:.4g} N/m: not a share in (0, 1), the equilibrium is not physical")
             if abs(ratio - b) / b <= s.undrained.tolerance:
                 break
             k_w *= (b / (1.0 - b)) / (ratio / (1.0 - ratio))
@@ -338,7 +340,6 @@ class Oedometer:
                         previous: Stage | None, on_iteration=None) -> Stage:
         t0 = time.perf_counter()
         s, d = self.scene, self.scene.dissipation
-        n_layers = d.layers
         tv = float(terzaghi.time_factor(time_s, undrained.c_v_m2_s, undrained.height_m))
         alpha = self.targets(tv)
         u0 = np.asarray(undrained.layer_u_pa)
@@ -362,7 +363,7 @@ class Oedometer:
             sol = solve_broyden(evaluate, alpha, beta0, jac, d.tolerance, d.absolute_floor,
                                 d.max_iterations, d.stall_iterations, on_iteration)
         else:
-            sol = solve_bisection(evaluate, alpha, beta0 if previous is None else alpha, d.tolerance,
+            sol = solve_bisection(evaluate, alpha, alpha, d.tolerance,  # Eq 37: first trial beta = alpha
                                   d.absolute_floor, d.max_iterations, d.stall_iterations, on_iteration)
         w = self.walls()
         settlement = undrained.height_m - (w["position_m"][5] - w["position_m"][4])

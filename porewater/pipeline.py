@@ -95,14 +95,12 @@ def run_scene(scene: Scene, out: Path, resume: bool = False, force: bool = False
             _prepare(out, scene, resume, force)
             report.write_json(out / "scene.json", json.loads(scene.model_dump_json()))
         state = out / "state"
-        holding = None  # which checkpoint the engine holds now
 
         seated = _load_record(state, "seated") if resume else None
         if seated is None:
             progress.log(f"pack: {scene.packing.kind} {scene.packing.lattice}, {scene.n_particles} particles")
             oed.pack()
             seated = Seated(**asdict(oed.seat()))
-            holding = "seated"
             progress.log(f"seat: {seated.dem_steps} steps, porosity {seated.porosity:.4f}")
         else:
             seated = Seated(**seated["record"])
@@ -110,7 +108,6 @@ def run_scene(scene: Scene, out: Path, resume: bool = False, force: bool = False
         calibration = _load_record(state, "calibration") if resume else None
         if calibration is None:
             calibration = oed.calibrate(seated)
-            holding = None
             progress.log(f"calibrate: m_v = {calibration.m_v_m2_n * 1e6:.5f} m2/MN, C_s = "
                          f"{calibration.c_s_m2_n * 1e6:.5f} m2/MN, B = {calibration.b_value:.5f} "
                          f"(1D {calibration.b_value_1d:.5f})")
@@ -118,9 +115,9 @@ def run_scene(scene: Scene, out: Path, resume: bool = False, force: bool = False
             calibration = Calibration(**calibration)
 
         undrained = _load_record(state, "undrained") if resume else None
+        resumed = undrained is not None  # the engine does not hold the wet state
         if undrained is None:
             undrained = oed.undrained(seated, calibration)
-            holding = "undrained"
             progress.log(f"undrained: K_w = {undrained.k_w_undrained_n_m:.4g} N/m "
                          f"({undrained.k_w_undrained_n_m / oed.k_ball:.1f} K_ball), u/increment = "
                          f"{undrained.u_measured_pa / undrained.increment_pa:.5f} in {undrained.iterations} iterations")
@@ -136,17 +133,21 @@ def run_scene(scene: Scene, out: Path, resume: bool = False, force: bool = False
             data = rec["record"]
             data["layers"] = [Layer(**l) for l in data["layers"]]
             stages.append(Stage(**data))
-        wanted = f"stage_{len(stages):03d}" if stages else "undrained"
-        if holding != wanted and len(stages) < len(times):
-            meta = _load_record(state, wanted)
-            oed.water_active, oed.k_w_max = meta["water_active"], meta["k_w_max"]
-            oed.restore(wanted)
-
+        # Every stage starts from the restart of the one before, read back even when the
+        # engine still holds that state: a resumed run then repeats an uninterrupted one exactly.
+        if len(stages) < len(times):
+            name = f"stage_{len(stages):03d}" if stages else "undrained"
+            if resumed:  # written by an earlier process; now, only rank 0 may have it yet
+                meta = _load_record(state, name)
+                oed.water_active, oed.k_w_max = meta["water_active"], meta["k_w_max"]
+            oed.restore(name)
         progress.stages(len(times), len(stages))
         for index in range(len(stages) + 1, len(times) + 1):
             stage = oed.dissipate_stage(index, times[index - 1], undrained, calibration,
                                         stages[-1] if stages else None)
             stages.append(stage)
+            if index < len(times):
+                oed.restore(f"stage_{index:03d}")  # only rank 0 reads it: no race with its rename
             worst = max((abs(l.u_ratio - l.u_target_ratio) / l.u_target_ratio for l in stage.layers
                          if l.stop != "floor"), default=0.0)
             flags = sum(l.stop == "best_attainable" for l in stage.layers)

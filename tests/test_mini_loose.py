@@ -148,3 +148,30 @@ def test_no_overwrite_without_force(run):
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 2
     assert "finished run" in r.stderr
+
+
+def test_killed_run_resumes_to_the_same_result(run, tmp_path):
+    """SIGKILL mid-run, then --resume: every stage starts from the previous stage's restart in
+    both runs, so the resumed run repeats the uninterrupted one exactly."""
+    import signal
+    import time
+
+    out = tmp_path / "killed"
+    proc = subprocess.Popen([sys.executable, str(ROOT / "run.py"), "mini_loose", "--out", str(out)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 300
+    while not (out / "state" / "stage_002.json").exists():
+        assert proc.poll() is None and time.time() < deadline
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert not (out / "summary.json").exists()
+    r = subprocess.run([sys.executable, str(ROOT / "run.py"), "mini_loose", "--out", str(out)],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "--resume" in r.stderr  # an unfinished run is never overwritten
+    r = subprocess.run([sys.executable, str(ROOT / "run.py"), "mini_loose", "--out", str(out), "--resume"],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    resumed = pd.read_csv(out / "stages.csv")
+    assert resumed["stage"].tolist() == run["stages"]["stage"].tolist()
+    assert np.allclose(resumed["settlement_m"], run["stages"]["settlement_m"], rtol=1e-9, atol=0)
