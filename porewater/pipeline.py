@@ -24,39 +24,51 @@ class RunExistsError(RuntimeError):
 
 
 class Progress:
-    """tqdm bars on a terminal, plain log lines otherwise; silent off rank 0."""
+    """tqdm bars on a terminal (one for the phases, one for the stages), plain log lines
+    otherwise; silent off rank 0."""
+
+    PHASES = 4  # seat (with pack), calibrate, undrained, dissipate
 
     def __init__(self, enabled: bool):
         self.enabled = enabled
         self.tty = enabled and sys.stderr.isatty()
-        self.bar = None
+        self.phase_bar = self.bar = None
+        if self.tty:
+            from tqdm import tqdm
+
+            self.phase_bar = tqdm(total=self.PHASES, desc="phases", unit="phase", file=sys.stderr, position=0)
 
     def log(self, text: str) -> None:
         if not self.enabled:
             return
-        if self.bar is not None:
-            self.bar.write(text)
+        if self.phase_bar is not None:
+            self.phase_bar.write(text, file=sys.stderr)
         else:
             print(text, file=sys.stderr, flush=True)
 
-    def stages(self, total: int, done: int):
+    def phase(self, text: str) -> None:
+        """A phase is done (or found done on resume)."""
+        self.log(text)
+        if self.phase_bar is not None:
+            self.phase_bar.update(1)
+
+    def stages(self, total: int, done: int) -> None:
         if self.tty:
             from tqdm import tqdm
 
-            self.bar = tqdm(total=total, initial=done, desc="dissipate", unit="stage", file=sys.stderr)
-        return self
+            self.bar = tqdm(total=total, initial=done, desc="dissipate", unit="stage", file=sys.stderr,
+                            position=1, leave=False)
 
     def advance(self, text: str) -> None:
+        self.log(text)
         if self.bar is not None:
-            self.bar.set_postfix_str(text)
             self.bar.update(1)
-        else:
-            self.log(text)
 
     def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
-            self.bar = None
+        for bar in (self.bar, self.phase_bar):
+            if bar is not None:
+                bar.close()
+        self.bar = self.phase_bar = None
 
 
 def _load_record(state: Path, name: str):
@@ -101,28 +113,31 @@ def run_scene(scene: Scene, out: Path, resume: bool = False, force: bool = False
             progress.log(f"pack: {scene.packing.kind} {scene.packing.lattice}, {scene.n_particles} particles")
             oed.pack()
             seated = Seated(**asdict(oed.seat()))
-            progress.log(f"seat: {seated.dem_steps} steps, porosity {seated.porosity:.4f}")
+            progress.phase(f"seat: {seated.dem_steps} steps, porosity {seated.porosity:.4f}")
         else:
             seated = Seated(**seated["record"])
+            progress.phase("seat: resumed from its checkpoint")
 
         calibration = _load_record(state, "calibration") if resume else None
         if calibration is None:
             calibration = oed.calibrate(seated)
-            progress.log(f"calibrate: m_v = {calibration.m_v_m2_n * 1e6:.5f} m2/MN, C_s = "
+            progress.phase(f"calibrate: m_v = {calibration.m_v_m2_n * 1e6:.5f} m2/MN, C_s = "
                          f"{calibration.c_s_m2_n * 1e6:.5f} m2/MN, B = {calibration.b_value:.5f} "
                          f"(1D {calibration.b_value_1d:.5f})")
         else:
             calibration = Calibration(**calibration)
+            progress.phase("calibrate: resumed from its checkpoint")
 
         undrained = _load_record(state, "undrained") if resume else None
         resumed = undrained is not None  # the engine does not hold the wet state
         if undrained is None:
             undrained = oed.undrained(seated, calibration)
-            progress.log(f"undrained: K_w = {undrained.k_w_undrained_n_m:.4g} N/m "
+            progress.phase(f"undrained: K_w = {undrained.k_w_undrained_n_m:.4g} N/m "
                          f"({undrained.k_w_undrained_n_m / oed.k_ball:.1f} K_ball), u/increment = "
                          f"{undrained.u_measured_pa / undrained.increment_pa:.5f} in {undrained.iterations} iterations")
         else:
             undrained = Undrained(**undrained["record"])
+            progress.phase("undrained: resumed from its checkpoint")
 
         stages: list[Stage] = []
         times = scene.dissipation.times_s
@@ -157,6 +172,7 @@ def run_scene(scene: Scene, out: Path, resume: bool = False, force: bool = False
                              f"worst layer {100 * worst:.2f} %"
                              f"{f', {floors} at the floor' if floors else ''}"
                              f"{f', {flags} best_attainable' if flags else ''}")
+        progress.phase(f"dissipate: {len(stages)} stages")
         progress.close()
 
         summary = None

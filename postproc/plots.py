@@ -38,7 +38,7 @@ def settlement(stages: pd.DataFrame, s_final_m: float, path: Path) -> None:
 
 def layer_pore_pressure(layers: pd.DataFrame, calibration: dict, path: Path) -> None:
     n = int(layers["layer"].max())
-    fig, axes = plt.subplots(n, 1, figsize=(6, 1.8 * n + 0.5), sharex=True, squeeze=False)
+    fig, axes = plt.subplots(n, 1, figsize=(6, 1.8 * n + 0.5), sharex=True, squeeze=False, constrained_layout=True)
     c_v, height = calibration["c_v_m2_s"], calibration["height_m"]
     for l, ax in zip(range(1, n + 1), axes[:, 0]):
         rows = layers[layers["layer"] == l]
