@@ -1,6 +1,7 @@
 """The PFC servo brings a small packing to the target stress within its tolerance; a fixed
 wall stays put; the reported wall stress is the sum of its contact forces over its area."""
 import numpy as np
+import pytest
 
 from reference import jittered_packing
 from small import K_BALL, K_WALL, RADIUS, system
@@ -36,3 +37,27 @@ def test_servo_reaches_target_and_fixed_wall_stays():
         others = [a for a in range(3) if a != axis]
         area = np.prod([w[2 * a + 1] - w[2 * a] for a in others])
         assert np.isclose(state["stress_pa"][k], force / area, rtol=1e-10)
+
+
+def test_density_scaling_never_scales_gravity():
+    """Weight is rho V g per particle whatever its (scaled) mass: the base carries exactly the
+    weight on top of the servoed top wall's load."""
+    from small import DENSITY
+
+    n_side = 3
+    span = n_side * 2 * RADIUS
+    grid = np.stack(np.meshgrid(*[np.arange(n_side)] * 3, indexing="ij"), -1).reshape(-1, 3)
+    x = (grid + 0.5) * 2 * RADIUS
+    e = system(x, walls=(0.0, span, 0.0, span, 0.0, span), box=0.03)
+    e.fragment("gravity", gravity_m_s2=9.8, density_kg_m3=DENSITY)
+    e.command("unfix walls")  # keep the fix order: gravity, walls, damping
+    e.fragment("walls", xlo=0.0, xhi=span, ylo=0.0, yhi=span, zlo=0.0, zhi=span, kn_ball=K_BALL, kn_wall=K_WALL,
+               wall_water="rigid", gain=0.5, vmax=0.1, servo_tolerance=1e-5)
+    e.fragment("integrate", damping=0.7)
+    e.fragment("equilibrium", unbalanced_ratio=1e-6, servo_tolerance=1e-5, check_every=25)
+    e.atoms("rmass")[:] *= np.linspace(1, 50, len(x))[e.atoms("id") - 1]  # scaled masses
+    e.command("fix_modify walls servo zhi 1e4", "timestep 1e-6")
+    e.run_to_equilibrium("gravity test", 200000)
+    w = e.walls()
+    weight = len(x) * DENSITY * 4 / 3 * np.pi * RADIUS**3 * 9.8
+    assert w["force_n"][4] - w["force_n"][5] == pytest.approx(weight, rel=1e-4)
