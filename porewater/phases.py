@@ -352,7 +352,7 @@ class Oedometer:
             self._last_porosity = self.porosity(self.walls()["position_m"])
             return self.layer_pore_pressure(self._last_porosity) / u0
 
-        if previous is None:
+        if previous is None or d.solver == "bisection":
             beta0, jac = alpha.copy(), None  # Eq 35 with beta = alpha: the first guess
         else:
             prev = LayerSolution(np.array([l.beta for l in previous.layers]),
@@ -363,8 +363,8 @@ class Oedometer:
             sol = solve_broyden(evaluate, alpha, beta0, jac, d.tolerance, d.absolute_floor,
                                 d.max_iterations, d.stall_iterations, on_iteration)
         else:
-            sol = solve_bisection(evaluate, alpha, alpha, d.tolerance,  # Eq 37: first trial beta = alpha
-                                  d.absolute_floor, d.max_iterations, d.stall_iterations, on_iteration)
+            sol = solve_bisection(evaluate, alpha, beta0, d.tolerance, d.absolute_floor, d.max_iterations,
+                                  d.stall_iterations, on_iteration)
         w = self.walls()
         settlement = undrained.height_m - (w["position_m"][5] - w["position_m"][4])
         s_final = calibration.m_v_m2_n * undrained.u_initial_pa * undrained.height_m  # Eq 42

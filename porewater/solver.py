@@ -1,6 +1,6 @@
 """Layer water stiffness solver of the dissipation phase (METHOD.md section 3, phase 5).
 
-Unknowns: beta per layer in [0, 1] (Eq 35 maps beta to K_w); each evaluation is one DEM
+Unknowns: beta per layer in (0, 1] (Eq 35 maps beta to K_w); each evaluation is one DEM
 equilibration returning the layers' u/u0. Stops when every layer meets Eq 38's relative
 tolerance or the absolute floor, or when the residual stops improving (best_attainable);
 never loops without end."""
@@ -25,8 +25,8 @@ class LayerSolution:
     u_ratio: np.ndarray
     stop: list[str]  # per layer: tolerance, floor or best_attainable
     iterations: int  # DEM equilibrations used
-    jacobian: np.ndarray  # d(u/u0)/d(beta), carried to the next stage
-    history: list[float] = field(default_factory=list)  # max scaled residual per iteration
+    jacobian: np.ndarray  # d log(u/u0 + floor) / d log(beta) (Broyden), carried to the next stage
+    history: list[float] = field(default_factory=list)  # residual measure per iteration
 
 
 def _scaled(u_ratio, alpha, tolerance, floor):
@@ -72,7 +72,7 @@ def solve_broyden(evaluate: Callable[[np.ndarray], np.ndarray], alpha, beta_star
     Targets can be out of reach (one particle row per layer, early times: METHOD.md s.3).
     When the residual stalls, the solve switches once to the plain |u/u0 - alpha| residual,
     on a Jacobian measured anew, and polishes: that fit keeps the mean pore pressure, so the
-    settlement, closest to Terzaghi; a second stall ends the stage (best_attainable). The Jacobian handed back (and accepted) is d log(u + floor) / d log(beta)."""
+    settlement, closest to Terzaghi; a second stall ends the stage (best_attainable)."""
     alpha = np.asarray(alpha, float)
     n_eval = 0
     last = None  # the beta the DEM holds now

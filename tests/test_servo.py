@@ -61,3 +61,17 @@ def test_density_scaling_never_scales_gravity():
     w = e.walls()
     weight = len(x) * DENSITY * 4 / 3 * np.pi * RADIUS**3 * 9.8
     assert w["force_n"][4] - w["force_n"][5] == pytest.approx(weight, rel=1e-4)
+
+
+def test_step_cap_raises_naming_the_stage():
+    from porewater.engine import EquilibriumError
+
+    n_side = 3
+    span = n_side * 2 * RADIUS * 0.995
+    e = system(jittered_packing(n_side, RADIUS, spacing_ratio=1.02, seed=5), box=0.03,
+               walls=(0.0, span, 0.0, span, 0.0, span))
+    e.fragment("integrate", damping=0.7)
+    e.fragment("equilibrium", unbalanced_ratio=1e-4, servo_tolerance=1e-4, check_every=25)
+    e.command("fix_modify walls servo all 2e4", "timestep 2e-6")
+    with pytest.raises(EquilibriumError, match=r"\[my stage\] no equilibrium within 50 steps"):
+        e.run_to_equilibrium("my stage", 50)
