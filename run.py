@@ -2,6 +2,11 @@
 """Command line: python run.py [SCENE] [--out DIR] [--set KEY=VALUE ...] [--resume] [--force]"""
 from __future__ import annotations
 
+import os
+
+# one BLAS thread per process: MPI ranks fill the cores, and idle BLAS threads spin
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 import argparse
 import sys
 from pathlib import Path

@@ -5,6 +5,11 @@ granular contacts only, then with granular + water (active, K_w = 264 K_ball), s
 Last line: water_overhead_ratio=X (target X <= 1.2)."""
 from __future__ import annotations
 
+import os
+
+# one BLAS thread per process: MPI ranks fill the cores, and idle BLAS threads spin
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 import argparse
 import sys
 import time
@@ -33,7 +38,7 @@ def build(water: bool) -> tuple[Engine, float]:
     else:  # the same solid contact without the overlay
         e.command(f"pair_style gran/hooke/history {0.5 * K_BALL} {0.5 * K_BALL} 0.0 0.0 0.5 0",
                   "pair_coeff * *", f"neighbor {0.1 * RADIUS} bin", "neigh_modify delay 0 every 1 check yes")
-    e.fragment("walls", **walls, kn_ball=K_BALL, kn_wall=K_WALL, wall_water="rigid", gain=0.5, vmax=1.0,
+    e.fragment("walls", **walls, kn_ball=K_BALL, kn_wall=K_WALL, wall_water="rigid", gain=0.5, vmax=1.0, check_every=25,
                servo_tolerance=1e-4)
     e.fragment("integrate", damping=0.7)
     mass = DENSITY * 4 / 3 * 3.141592653589793 * RADIUS**3

@@ -83,14 +83,13 @@ void ComputeWaterStressAtom::compute_peratom()
   }
   if (newton_pair) comm->reverse_comm(this);
 
-  // wall contacts, tallied by fix oedometer at the last force evaluation
+  // wall contacts, at the wall positions of the last force evaluation
   int *mask = atom->mask;
   for (int i = 0; i < nlocal; i++) {
-    if (!(mask[i] & groupbit)) {
+    if (!(mask[i] & groupbit))
       for (int k = 0; k < 6; k++) stress[i][k] = 0.0;
-    } else if (walls && walls->water_stress) {
-      for (int k = 0; k < 6; k++) stress[i][k] += walls->water_stress[i][k];
-    }
+    else if (walls)
+      walls->add_water_stress(i, stress[i]);
   }
 }
 

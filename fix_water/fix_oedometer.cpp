@@ -3,7 +3,6 @@
 #include "atom.h"
 #include "comm.h"
 #include "error.h"
-#include "memory.h"
 #include "update.h"
 
 #include <cmath>
@@ -20,9 +19,9 @@ static inline int axis_of(int w) { return w / 2; }
 static inline double inward(int w) { return (w % 2 == 0) ? 1.0 : -1.0; }
 
 FixOedometer::FixOedometer(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), water_stress(nullptr), kn_ball(0.0), kn_wall(0.0), k_solid(0.0),
-    water_series_flag(0), gain(0.5), vmax(1.0), servo_tolerance(1e-3), activated(0), nmax(0),
-    energy(0.0), unbalanced_ratio(0.0), speed_max(0.0)
+    Fix(lmp, narg, arg), kn_ball(0.0), kn_wall(0.0), k_solid(0.0), water_series_flag(0), gain(0.5),
+    vmax(1.0), servo_tolerance(1e-3), activated(0), check_every(1), energy(0.0), unbalanced_ratio(1.0),
+    speed_max(0.0)
 {
   int seen[NWALL] = {0};
   for (int w = 0; w < NWALL; w++) {
@@ -52,6 +51,9 @@ FixOedometer::FixOedometer(LAMMPS *lmp, int narg, char **arg) :
       gain = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
     } else if (strcmp(arg[iarg], "vmax") == 0) {
       vmax = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+    } else if (strcmp(arg[iarg], "check_every") == 0) {
+      check_every = utils::inumeric(FLERR, arg[iarg + 1], false, lmp);
+      if (check_every < 1) error->all(FLERR, "fix oedometer: check_every must be >= 1");
     } else {
       error->all(FLERR, "fix oedometer: unknown keyword {}", arg[iarg]);
     }
@@ -80,10 +82,7 @@ FixOedometer::FixOedometer(LAMMPS *lmp, int narg, char **arg) :
   restart_global = 1;
 }
 
-FixOedometer::~FixOedometer()
-{
-  memory->destroy(water_stress);
-}
+FixOedometer::~FixOedometer() {}
 
 int FixOedometer::setmask()
 {
@@ -164,61 +163,68 @@ double FixOedometer::servo_error() const
 
 void FixOedometer::setup(int /*vflag*/)
 {
-  contact_forces();
+  contact_forces(true);
 }
 
 void FixOedometer::post_force(int /*vflag*/)
 {
-  contact_forces();
+  contact_forces(update->ntimestep % check_every == 0);
   servo_walls();
 }
 
-void FixOedometer::contact_forces()
+// One ball-wall contact: solid overlap delta, water stiffness K_w,c (METHOD.md s.1) and the
+// compression since activation c; false when the sphere does not reach the wall.
+bool FixOedometer::wall_contact(int i, int w, const double *walls, double &gap, double &delta, double &kwc,
+                                double &c) const
 {
-  double **x = atom->x;
+  int a = axis_of(w);
+  gap = inward(w) * (atom->x[i][a] - walls[w]);    // centre to wall plane
+  delta = atom->radius[i] - gap;
+  if (delta <= 0.0) return false;
+  double kw = water.kw[i];
+  kwc = water_series_flag ? water_series(kw, kn_wall) : kw;
+  c = 0.0;
+  if (kwc > 0.0) {
+    double gap0 = inward(w) * (water.x0[i][a] - position0[w]);
+    c = MIN(delta, gap0 - gap);
+  }
+  return true;
+}
+
+void FixOedometer::add_water_stress(int i, double *stress) const
+{
+  double gap, delta, kwc, c;
+  for (int w = 0; w < NWALL; w++)
+    if (wall_contact(i, w, measured, gap, delta, kwc, c))
+      stress[axis_of(w)] += gap * kwc * c;    // Eq 36, contact point on the wall plane
+}
+
+void FixOedometer::contact_forces(bool tally_unbalanced)
+{
   double **f = atom->f;
-  double *radius = atom->radius;
   int *mask = atom->mask;
   int nlocal = atom->nlocal;
-
-  if (atom->nmax > nmax) {
-    memory->destroy(water_stress);
-    nmax = atom->nmax;
-    memory->create(water_stress, nmax, 6, "oedometer:water_stress");
-  }
-  if (nlocal > 0) memset(&water_stress[0][0], 0, sizeof(double) * 6 * nlocal);
   for (int w = 0; w < NWALL; w++) measured[w] = position[w];
 
   // local sums: force[6], ksum[6], ncontact[6], energy, sum |f|, atoms
   double local[3 * NWALL + 3] = {0.0};
   for (int i = 0; i < nlocal; i++) {
     if (!(mask[i] & groupbit)) continue;
+    double gap, delta, kwc, c;
     for (int w = 0; w < NWALL; w++) {
-      int a = axis_of(w);
-      double gap = inward(w) * (x[i][a] - position[w]);    // centre to wall plane
-      double delta = radius[i] - gap;
-      if (delta <= 0.0) continue;
-      double kw = water.kw[i];
-      double kwc = water_series_flag ? water_series(kw, kn_wall) : kw;    // METHOD.md s.1
-      double c = 0.0;
-      if (kwc > 0.0) {
-        double gap0 = inward(w) * (water.x0[i][a] - position0[w]);
-        c = MIN(delta, gap0 - gap);    // compression since activation
-      }
+      if (!wall_contact(i, w, position, gap, delta, kwc, c)) continue;
       double fsolid = k_solid * delta;
       double fwater = kwc * c;
-      f[i][a] += inward(w) * (fsolid + fwater);
-      water_stress[i][a] += gap * fwater;    // Eq 36, contact point on the wall plane
+      f[i][axis_of(w)] += inward(w) * (fsolid + fwater);
       local[w] += fsolid + fwater;
       local[NWALL + w] += k_solid + kwc;
       local[2 * NWALL + w] += 1.0;
       local[3 * NWALL] += 0.5 * (fsolid * delta + fwater * c);
     }
-  }
-  for (int i = 0; i < nlocal; i++) {
-    if (!(mask[i] & groupbit)) continue;
-    local[3 * NWALL + 1] += sqrt(f[i][0] * f[i][0] + f[i][1] * f[i][1] + f[i][2] * f[i][2]);
-    local[3 * NWALL + 2] += 1.0;
+    if (tally_unbalanced) {
+      local[3 * NWALL + 1] += sqrt(f[i][0] * f[i][0] + f[i][1] * f[i][1] + f[i][2] * f[i][2]);
+      local[3 * NWALL + 2] += 1.0;
+    }
   }
 
   double total[3 * NWALL + 3];
@@ -232,9 +238,11 @@ void FixOedometer::contact_forces()
     contact_force += force[w];
   }
   energy = total[3 * NWALL];
-  double mean_unbalanced = total[3 * NWALL + 2] > 0.0 ? total[3 * NWALL + 1] / total[3 * NWALL + 2] : 0.0;
-  double mean_contact = contacts > 0.0 ? contact_force / contacts : 0.0;
-  unbalanced_ratio = mean_contact > 0.0 ? mean_unbalanced / mean_contact : 1.0;
+  if (tally_unbalanced) {
+    double mean_unbalanced = total[3 * NWALL + 2] > 0.0 ? total[3 * NWALL + 1] / total[3 * NWALL + 2] : 0.0;
+    double mean_contact = contacts > 0.0 ? contact_force / contacts : 0.0;
+    unbalanced_ratio = mean_contact > 0.0 ? mean_unbalanced / mean_contact : 1.0;
+  }
 }
 
 // PFC servo: v = G (sigma - target), G = gain A / (k_c N_c dt), k_c including water.

@@ -4,7 +4,7 @@
    Each wall is fixed or servo-controlled to a normal stress (PFC servo, METHOD.md s.5).
 
      fix ID group oedometer xlo X xhi X ylo Y yhi Y zlo Z zhi Z
-         kn_ball K kn_wall K [water rigid|series] [gain A] [vmax V]
+         kn_ball K kn_wall K [water rigid|series] [gain A] [vmax V] [check_every N]
      fix_modify ID servo WALL STRESS_PA | fixed WALL | servo_tolerance REL | vmax V | gain A
          (WALL = xlo xhi ylo yhi zlo zhi or all)
 
@@ -12,7 +12,8 @@
    force evaluation: 1-6 wall positions, 7-12 normal forces (compression +), 13-18 normal stresses,
      19 unbalanced-force ratio, 20 largest relative servo error, 21 wall contacts,
      22 largest servo wall speed. Define this fix after gravity and before damping:
-     the unbalanced force is read before local damping changes it. */
+     the unbalanced force is read before local damping changes it, on every N-th step
+     (check_every, as the fix halt that reads it). */
 #ifdef FIX_CLASS
 #else
 
@@ -43,8 +44,9 @@ class FixOedometer : public Fix {
 
   void activate();    // record the wall positions the water compression is measured from
 
-  // Per-atom water stress of the wall contacts (same layout as PairWater::water_stress).
-  double **water_stress;
+  // Adds atom i's wall contacts to its water stress (Eq 36, xx yy zz ...), at the wall
+  // positions of the last force evaluation.
+  void add_water_stress(int i, double *stress) const;
 
  private:
   double position[NWALL], position0[NWALL], target[NWALL];
@@ -54,14 +56,16 @@ class FixOedometer : public Fix {
   int water_series_flag;
   double gain, vmax, servo_tolerance;
   int activated;
-  int nmax;
+  int check_every;
   WaterProperty water;
 
   // reduced over ranks each step
   double force[NWALL], ksum[NWALL], ncontact[NWALL];
   double energy, unbalanced_ratio, speed_max;
 
-  void contact_forces();
+  void contact_forces(bool tally_unbalanced);
+  bool wall_contact(int i, int w, const double *walls, double &gap, double &delta, double &kwc,
+                    double &c) const;
   void servo_walls();
   double area(int, const double *) const;
   double stress(int w) const { return force[w] / area(w, measured); }

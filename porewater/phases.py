@@ -70,7 +70,7 @@ class Oedometer:
         e.fragment("walls", **dict(zip(WALLS, walls)), kn_ball=self.k_ball, kn_wall=self.k_wall,
                    wall_water=s.contact.wall_water, gain=s.dem.servo_gain,
                    vmax=1e-3 * self.radius / self._timestep(0.0),
-                   servo_tolerance=s.dem.servo_tolerance)
+                   servo_tolerance=s.dem.servo_tolerance, check_every=s.dem.check_every)
         e.fragment("integrate", damping=s.dem.local_damping)
         e.fragment("equilibrium", unbalanced_ratio=s.dem.unbalanced_ratio,
                    servo_tolerance=s.dem.servo_tolerance, check_every=s.dem.check_every)

@@ -28,7 +28,7 @@ def system(positions, radii=None, newton="on", walls=(-0.01, 0.01, -0.01, 0.01, 
                friction=friction, skin_m=0.2 * RADIUS)
     xlo, xhi, ylo, yhi, zlo, zhi = walls
     e.fragment("walls", xlo=xlo, xhi=xhi, ylo=ylo, yhi=yhi, zlo=zlo, zhi=zhi, kn_ball=K_BALL,
-               kn_wall=K_WALL, wall_water=wall_water, gain=0.5, vmax=0.1, servo_tolerance=1e-4)
+               kn_wall=K_WALL, wall_water=wall_water, gain=0.5, vmax=0.1, servo_tolerance=1e-4, check_every=25)
     e.command("fix integrate all nve/sphere", "compute water_stress all water/stress/atom",
               "timestep 1e-7")
     return e
