@@ -1,0 +1,117 @@
+"""Error against run time: a scene run over variations of its accuracy knobs and of its
+resolution, one knob at a time around the scene's defaults; sweep.csv and a Pareto plot."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pandas as pd
+
+from .pipeline import run_scene
+from .scene import Scene, load_scene, parse_override
+
+# one alternative per knob around the defaults (the defaults are the first run)
+DEFAULT_GRID = {
+    "dem.timestep_safety": [0.3],
+    "dem.unbalanced_ratio": [3e-4, 3e-5],
+    "dem.local_damping": [0.5],
+    "dem.density_scaling": [False],
+    "dissipation.solver": ["bisection"],
+    "resolution": [2],  # particle rows (lattice) times this; times scaled with the height squared
+}
+COLUMNS = ["wall_s", "dem_steps", "n_particles", "layers", "settlement_rms_error", "settlement_max_error",
+           "layer_u_max_error"]
+
+
+def _resolution(scene: Scene, factor: int) -> list[str]:
+    nx, ny, nz = scene.packing.lattice
+    times = [t * factor**2 for t in scene.dissipation.times_s]
+    return [f"packing.lattice=[{nx},{ny},{nz * factor}]", f"dissipation.times_s={times}"]
+
+
+def points(scene_name: str, overrides: list[str], grid: dict) -> list[tuple[str, dict, list[str]]]:
+    base = load_scene(scene_name, overrides)
+    out = [("default", {}, [])]
+    for key, values in grid.items():
+        for value in values:
+            if key == "resolution":
+                out.append((f"rows x{value}", {"resolution": value}, _resolution(base, int(value))))
+            else:
+                text = str(value).lower() if isinstance(value, bool) else value
+                text = f'"{text}"' if isinstance(value, str) else text
+                out.append((f"{key}={value}", {key: value}, [f"{key}={text}"]))
+    return out
+
+
+def pareto(frame: pd.DataFrame) -> pd.Series:
+    """True where no other point is both faster and more accurate (settlement RMS)."""
+    on = []
+    for _, p in frame.iterrows():
+        dominated = ((frame["wall_s"] <= p["wall_s"]) & (frame["settlement_rms_error"] <= p["settlement_rms_error"])
+                     & ((frame["wall_s"] < p["wall_s"]) | (frame["settlement_rms_error"] < p["settlement_rms_error"])))
+        on.append(not dominated.any())
+    return pd.Series(on, index=frame.index)
+
+
+def run_sweep(scene_name: str, out: Path, overrides: list[str], grid: dict | None = None, force: bool = False):
+    from postproc.report import write_csv
+
+    out = Path(out)
+    rows = []
+    for label, knobs, extra in points(scene_name, overrides, DEFAULT_GRID if grid is None else grid):
+        scene = load_scene(scene_name, overrides + extra)
+        point_dir = out / label.replace("/", "_").replace("=", "_").replace(" ", "_")
+        done = point_dir / "summary.json"
+        if done.exists() and not force:  # each point knows whether its output exists
+            summary = json.loads(done.read_text())
+        else:
+            summary = run_scene(scene, point_dir, resume=(point_dir / "state").exists() and not force,
+                                force=force) or {}
+        row = {"point": label, **{c: summary.get({"wall_s": "wall_s_total", "dem_steps": "dem_steps_total"}.get(c, c))
+                                  for c in COLUMNS}}
+        row["layers"] = scene.dissipation.layers
+        row.update({"timestep_safety": scene.dem.timestep_safety, "unbalanced_ratio": scene.dem.unbalanced_ratio,
+                    "local_damping": scene.dem.local_damping, "density_scaling": scene.dem.density_scaling,
+                    "solver": scene.dissipation.solver, "rows": scene.packing.lattice[2]})
+        rows.append(row)
+    frame = pd.DataFrame(rows)
+    if frame["wall_s"].notna().all():
+        frame["pareto"] = pareto(frame)
+        write_csv(out / "sweep.csv", frame)
+        _plot(frame, out / "pareto.png", scene_name)
+    return frame
+
+
+def _plot(frame: pd.DataFrame, path: Path, scene_name: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.5, 4.5), constrained_layout=True)
+    front = frame[frame["pareto"]].sort_values("wall_s")
+    ax.plot(front["wall_s"], 100 * front["settlement_rms_error"], "k--", lw=1, label="Pareto front")
+    for _, p in frame.iterrows():
+        style = "s" if p["point"] == "default" else "o"
+        ax.plot(p["wall_s"], 100 * p["settlement_rms_error"], style, mfc="none" if not p["pareto"] else None)
+        ax.annotate(p["point"], (p["wall_s"], 100 * p["settlement_rms_error"]), fontsize=7,
+                    xytext=(4, 2), textcoords="offset points")
+    ax.set_xlabel("wall time (s)")
+    ax.set_ylabel("settlement RMS error vs Terzaghi (% of s_f)")
+    ax.set_title(f"{scene_name}: error against run time")
+    ax.legend(fontsize=8)
+    tmp = path.with_name(path.stem + ".tmp.png")
+    fig.savefig(tmp, dpi=120)
+    plt.close(fig)
+    tmp.replace(path)
+
+
+def parse_grid(items: list[str]) -> dict | None:
+    """--grid KEY=V1,V2 (TOML values); none given: the default grid."""
+    if not items:
+        return None
+    grid = {}
+    for item in items:
+        key, raw = item.split("=", 1)
+        grid[key.strip()] = [parse_override(f"x={v}")[1] for v in raw.split(",")]
+    return grid

@@ -1,0 +1,34 @@
+"""run.py sweep: the contract columns, the Pareto flags, and reuse of finished points."""
+import subprocess
+import sys
+
+import pandas as pd
+
+from porewater.scene import DECKS
+from porewater.sweep import pareto
+
+ROOT = DECKS.parent
+
+
+def test_pareto_by_hand():
+    f = pd.DataFrame({"wall_s": [1.0, 2.0, 3.0, 2.5], "settlement_rms_error": [0.03, 0.01, 0.02, 0.01]})
+    assert pareto(f).tolist() == [True, True, False, False]
+
+
+def test_sweep_on_the_mini_scene(tmp_path):
+    args = [sys.executable, str(ROOT / "run.py"), "sweep", "mini_loose", "--out", str(tmp_path),
+            "--grid", "dissipation.solver=bisection", "--set", "dissipation.times_s=[200,3000]"]
+    r = subprocess.run(args, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    frame = pd.read_csv(tmp_path / "sweep.csv")
+    for column in ("wall_s", "dem_steps", "n_particles", "layers", "settlement_rms_error",
+                   "settlement_max_error", "layer_u_max_error", "solver", "timestep_safety", "pareto"):
+        assert column in frame.columns
+    assert frame["point"].tolist() == ["default", "dissipation.solver=bisection"]
+    assert frame["solver"].tolist() == ["broyden", "bisection"]
+    assert (frame["wall_s"] > 0).all() and (frame["dem_steps"] > 0).all()
+    assert frame["pareto"].tolist() == pareto(frame).tolist()
+    assert (tmp_path / "pareto.png").stat().st_size > 10_000
+    again = subprocess.run(args, capture_output=True, text=True, timeout=120)  # finished points are reused
+    assert again.returncode == 0
+    assert pd.read_csv(tmp_path / "sweep.csv")["wall_s"].tolist() == frame["wall_s"].tolist()
