@@ -81,7 +81,7 @@ class Engine:
             try:
                 self.lmp.command(line)
             except Exception as exc:  # lammps raises its own exception types
-                raise EngineError(f"[{self.phase}] LAMMPS rejected `{line}`: {exc}") from None
+                raise EngineError(f"[{self.phase}] LAMMPS rejected `{line}`: {' '.join(str(exc).split())}") from None
 
     def fragment(self, name: str, **params) -> None:
         self.command(*render(name, **params))
@@ -127,7 +127,12 @@ class Engine:
         try:
             self.lmp.command(f"run {max_steps}")
         except Exception as exc:
-            raise EngineError(f"[{stage}] LAMMPS failed during the run: {exc}") from None
+            cause = (": a particle left the box, the run blew up; the time step is likely above the "
+                     "stable limit of the stiffest contact (dem.timestep_safety, dem.timestep_s)"
+                     if "Lost atoms" in str(exc) else "")
+            cls = InstabilityError if cause else EngineError
+            text = " ".join(str(exc).split())
+            raise cls(f"[{stage}] LAMMPS failed during the run at step {self.step}: {text}{cause}") from None
         steps = self.step - start
         state = self.walls()
         values = np.concatenate([state["position_m"], state["stress_pa"],

@@ -75,3 +75,15 @@ def test_step_cap_raises_naming_the_stage():
     e.command("fix_modify walls servo all 2e4", "timestep 2e-6")
     with pytest.raises(EquilibriumError, match=r"\[my stage\] no equilibrium within 50 steps"):
         e.run_to_equilibrium("my stage", 50)
+
+
+def test_blow_up_stops_with_a_clear_message():
+    from porewater.engine import InstabilityError
+
+    n_side = 3
+    span = n_side * 2 * RADIUS * 0.995
+    e = system(jittered_packing(n_side, RADIUS, seed=5), box=0.01, walls=(0.0, span, 0.0, span, 0.0, span))
+    e.fragment("equilibrium", unbalanced_ratio=1e-4, servo_tolerance=1e-4, check_every=25)
+    e.command("fix_modify walls servo all 2e4", "timestep 2e-4")  # 100 x the stable step
+    with pytest.raises(InstabilityError, match=r"\[blow-up\] .*(left the box|non-finite)"):
+        e.run_to_equilibrium("blow-up", 20000)
