@@ -12,8 +12,9 @@ SCENE   ?= loose
 
 .PHONY: run test plugin bench clean
 
+# --resume: a second call finds the run finished (or continues an interrupted one)
 run: $(PLUGIN)
-	$(VENV)/bin/mpirun -np $(NP) $(PY) run.py $(SCENE) $(ARGS)
+	$(VENV)/bin/mpirun -np $(NP) $(PY) run.py $(SCENE) --resume $(ARGS)
 
 test: $(PLUGIN)
 	$(PY) -m pytest tests

@@ -89,14 +89,22 @@ def _prepare(out: Path, scene: Scene, resume: bool, force: bool) -> None:
         raise RunExistsError(f"{out} holds a finished run: choose another --out or pass --force")
     elif started and not resume:
         raise RunExistsError(f"{out} holds an unfinished run: pass --resume to continue it or --force to restart")
-    elif resume and started:
-        stored = json.loads((out / "scene.json").read_text())
-        if stored != json.loads(scene.model_dump_json()):
-            raise RunExistsError(f"--resume: the scene differs from the one {out} was started with")
+    elif resume and started and not _same_scene(out, scene):
+        raise RunExistsError(f"--resume: the scene differs from the one {out} was started with")
+
+
+def _same_scene(out: Path, scene: Scene) -> bool:
+    stored = out / "scene.json"
+    return stored.exists() and json.loads(stored.read_text()) == json.loads(scene.model_dump_json())
 
 
 def run_scene(scene: Scene, out: Path, resume: bool = False, force: bool = False) -> dict:
     out = Path(out)
+    if resume and not force and (out / "summary.json").exists():
+        if not _same_scene(out, scene):
+            raise RunExistsError(f"--resume: the scene differs from the one {out} was run with")
+        print(f"{out} holds this run, finished: nothing to do (--force reruns it)", file=sys.stderr)
+        return json.loads((out / "summary.json").read_text())
     out.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
     oed = None

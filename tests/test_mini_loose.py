@@ -148,6 +148,12 @@ def test_no_overwrite_without_force(run):
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 2
     assert "finished run" in r.stderr
+    r = subprocess.run([sys.executable, str(ROOT / "run.py"), "mini_loose", "--out", str(run["out"]), "--resume"],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and "nothing to do" in r.stderr  # make run's second call
+    r = subprocess.run([sys.executable, str(ROOT / "run.py"), "mini_loose", "--out", str(run["out"]), "--resume",
+                        "--set", "fluid.permeability_m_s=2e-10"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "scene differs" in r.stderr
 
 
 def test_killed_run_resumes_to_the_same_result(run, tmp_path):
