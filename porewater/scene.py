@@ -83,9 +83,11 @@ class Dem(_Section):
     check_every: Annotated[int, Field(ge=1)] = 25
     max_steps: Annotated[int, Field(ge=1)] = 200_000
     neighbor_skin_fraction: Positive = 0.1  # of the radius
-    # Pseudo-static stages (METHOD.md s.5): a wet particle's mass grows with its contact
-    # stiffness, so the time step stays the dry one; gravity keeps the true weight.
-    density_scaling: bool = True
+    # Pseudo-static stages (METHOD.md s.5): with true a wet particle's mass grows with its
+    # contact stiffness and the time step stays the dry one (gravity keeps the true weight);
+    # false (default, fewer steps on the loose scene: see README) keeps true masses and the
+    # step follows the stiffest water contact.
+    density_scaling: bool = False
 
 
 class Output(_Section):

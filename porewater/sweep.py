@@ -15,7 +15,7 @@ DEFAULT_GRID = {
     "dem.timestep_safety": [0.3],
     "dem.unbalanced_ratio": [3e-4, 3e-5],
     "dem.local_damping": [0.5],
-    "dem.density_scaling": [False],
+    "dem.density_scaling": [True],
     "dissipation.solver": ["bisection"],
     "resolution": [2],  # particle rows (lattice) times this; times scaled with the height squared
 }
