@@ -62,19 +62,20 @@ def time_per_atom_step(e: Engine, steps: int) -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--steps", type=int, default=3000)
-    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--steps", type=int, default=4000)
+    parser.add_argument("--repeats", type=int, default=6)
     args = parser.parse_args()
-    results = {}
-    for water in (False, True):
-        e, dt = build(water)
-        best = min(time_per_atom_step(e, args.steps) for _ in range(args.repeats))
-        results[water] = best
+    engines = {water: build(water)[0] for water in (False, True)}
+    best = {False: float("inf"), True: float("inf")}
+    for _ in range(args.repeats):  # interleaved, so a drift of the machine hits both alike
+        for water, e in engines.items():
+            best[water] = min(best[water], time_per_atom_step(e, args.steps))
+    for water, e in engines.items():
         label = "granular + water" if water else "granular only"
-        print(f"{label:18s}: {best * 1e9:8.1f} ns per atom-step ({args.steps} steps, best of {args.repeats}, "
-              f"{e.nprocs} rank(s))")
+        print(f"{label:18s}: {best[water] * 1e9:8.1f} ns per atom-step ({args.steps} steps, best of "
+              f"{args.repeats} interleaved, {e.nprocs} rank(s))")
         e.close()
-    print(f"water_overhead_ratio={results[True] / results[False]:.3f}")
+    print(f"water_overhead_ratio={best[True] / best[False]:.3f}")
 
 
 if __name__ == "__main__":

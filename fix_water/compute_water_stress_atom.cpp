@@ -60,27 +60,17 @@ void ComputeWaterStressAtom::compute_peratom()
   if (nall > 0) memset(&stress[0][0], 0, sizeof(double) * 6 * nall);
 
   neighbor->build_one(list);
-  double **x = atom->x;
   double *radius = atom->radius;
-  for (int ii = 0; ii < list->inum; ii++) {
-    int i = list->ilist[ii];
-    int *jlist = list->firstneigh[i];
-    for (int jj = 0; jj < list->numneigh[i]; jj++) {
-      int j = jlist[jj] & NEIGHMASK;
-      double del[3] = {x[i][0] - x[j][0], x[i][1] - x[j][1], x[i][2] - x[j][2]};
-      double r, delta, fwater;
-      if (!water_contact(del, water.x0[i], water.x0[j], radius[i] + radius[j], water.kw[i], water.kw[j], r,
-                         delta, fwater))
-        continue;
-      double n[3] = {del[0] / r, del[1] / r, del[2] / r};
-      double nn[6] = {n[0] * n[0], n[1] * n[1], n[2] * n[2], n[0] * n[1], n[0] * n[2], n[1] * n[2]};
-      double si = (radius[i] - 0.5 * delta) * fwater;    // Eq 36 branch x fw
-      double sj = (radius[j] - 0.5 * delta) * fwater;
-      for (int k = 0; k < 6; k++) stress[i][k] += si * nn[k];
-      if (newton_pair || j < nlocal)
-        for (int k = 0; k < 6; k++) stress[j][k] += sj * nn[k];
-    }
-  }
+  for_each_water_contact(list, atom->x, radius, water, [&](int i, int j, const double *del, double r,
+                                                           double delta, double fwater) {
+    double n[3] = {del[0] / r, del[1] / r, del[2] / r};
+    double nn[6] = {n[0] * n[0], n[1] * n[1], n[2] * n[2], n[0] * n[1], n[0] * n[2], n[1] * n[2]};
+    double si = (radius[i] - 0.5 * delta) * fwater;    // Eq 36: branch to mid-overlap x F_w
+    double sj = (radius[j] - 0.5 * delta) * fwater;
+    for (int k = 0; k < 6; k++) stress[i][k] += si * nn[k];
+    if (newton_pair || j < nlocal)
+      for (int k = 0; k < 6; k++) stress[j][k] += sj * nn[k];
+  });
   if (newton_pair) comm->reverse_comm(this);
 
   // wall contacts, at the wall positions of the last force evaluation

@@ -82,31 +82,19 @@ void PairWater::compute(int eflag, int vflag)
 
   double **x = atom->x;
   double **f = atom->f;
-  double *radius = atom->radius;
-  double *kw = water.kw;
-  double **x0 = water.x0;
   int nlocal = atom->nlocal;
   int newton_pair = force->newton_pair;
 
-  for (int ii = 0; ii < list->inum; ii++) {
-    int i = list->ilist[ii];
-    int *jlist = list->firstneigh[i];
-    for (int jj = 0; jj < list->numneigh[i]; jj++) {
-      int j = jlist[jj] & NEIGHMASK;
-      double del[3] = {x[i][0] - x[j][0], x[i][1] - x[j][1], x[i][2] - x[j][2]};
-      double r, delta, fwater;
-      if (!water_contact(del, x0[i], x0[j], radius[i] + radius[j], kw[i], kw[j], r, delta, fwater))
-        continue;
-      double fpair = fwater / r;
-      for (int k = 0; k < 3; k++) f[i][k] += del[k] * fpair;
-      if (newton_pair || j < nlocal)
-        for (int k = 0; k < 3; k++) f[j][k] -= del[k] * fpair;
-      if (evflag) {
-        double kwc = water_series(kw[i], kw[j]);
-        double evdwl = eflag ? 0.5 * fwater * fwater / kwc : 0.0;    // 1/2 K_w,c c^2
-        ev_tally(i, j, nlocal, newton_pair, evdwl, 0.0, fpair, del[0], del[1], del[2]);
-      }
+  for_each_water_contact(list, x, atom->radius, water, [&](int i, int j, const double *del, double r,
+                                                           double /*delta*/, double fwater) {
+    double fpair = fwater / r;
+    for (int k = 0; k < 3; k++) f[i][k] += del[k] * fpair;
+    if (newton_pair || j < nlocal)
+      for (int k = 0; k < 3; k++) f[j][k] -= del[k] * fpair;
+    if (evflag) {
+      double evdwl = eflag ? 0.5 * fwater * fwater / water_series(water.kw[i], water.kw[j]) : 0.0;    // K c^2/2
+      ev_tally(i, j, nlocal, newton_pair, evdwl, 0.0, fpair, del[0], del[1], del[2]);
     }
-  }
+  });
   if (vflag_fdotr) virial_fdotr_compute();
 }

@@ -3,6 +3,8 @@
 #ifndef FIX_WATER_WATER_PROPERTY_H
 #define FIX_WATER_WATER_PROPERTY_H
 
+#include "neigh_list.h"
+#include "neighbor.h"
 #include "pointers.h"
 
 #include <cmath>
@@ -42,6 +44,26 @@ inline bool water_contact(const double *del, const double *x0i, const double *x0
   if (c > delta) c = delta;
   fwater = kwi * kwj / (kwi + kwj) * c;    // Eq 18 series
   return true;
+}
+
+// Visits every wet, overlapping pair of a half neighbour list (of atom_style sphere atoms):
+// visit(i, j, del, r, delta, fwater), the arguments as for water_contact.
+template <class Visit>
+void for_each_water_contact(const NeighList *list, double **x, const double *radius,
+                            const WaterProperty &water, Visit visit)
+{
+  for (int ii = 0; ii < list->inum; ii++) {
+    int i = list->ilist[ii];
+    const int *jlist = list->firstneigh[i];
+    for (int jj = 0; jj < list->numneigh[i]; jj++) {
+      int j = jlist[jj] & NEIGHMASK;
+      double del[3] = {x[i][0] - x[j][0], x[i][1] - x[j][1], x[i][2] - x[j][2]};
+      double r, delta, fwater;
+      if (water_contact(del, water.x0[i], water.x0[j], radius[i] + radius[j], water.kw[i], water.kw[j], r,
+                        delta, fwater))
+        visit(i, j, del, r, delta, fwater);
+    }
+  }
 }
 
 }    // namespace LAMMPS_NS

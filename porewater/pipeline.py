@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import sys
 import time
@@ -103,7 +104,8 @@ def run_scene(scene: Scene, out: Path, resume: bool = False, force: bool = False
     if resume and not force and (out / "summary.json").exists():
         if not _same_scene(out, scene):
             raise RunExistsError(f"--resume: the scene differs from the one {out} was run with")
-        print(f"{out} holds this run, finished: nothing to do (--force reruns it)", file=sys.stderr)
+        if os.environ.get("PMI_RANK", "0") == "0":  # before LAMMPS starts: the rank from MPICH's launcher
+            print(f"{out} holds this run, finished: nothing to do (--force reruns it)", file=sys.stderr)
         return json.loads((out / "summary.json").read_text())
     out.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
