@@ -32,6 +32,11 @@ class InstabilityError(EngineError):
     """The run blew up (non-finite state)."""
 
 
+def _one_line(exc: Exception) -> str:
+    """A LAMMPS error message on one line."""
+    return " ".join(str(exc).split())
+
+
 def preload_mpi() -> None:
     """The lammps wheel links libmpi.so.12 from the mpich wheel in the venv's lib/."""
     for prefix in (sys.prefix, Path(sys.executable).resolve().parent.parent):
@@ -81,7 +86,7 @@ class Engine:
             try:
                 self.lmp.command(line)
             except Exception as exc:  # lammps raises its own exception types
-                raise EngineError(f"[{self.phase}] LAMMPS rejected `{line}`: {' '.join(str(exc).split())}") from None
+                raise EngineError(f"[{self.phase}] LAMMPS rejected `{line}`: {_one_line(exc)}") from None
 
     def fragment(self, name: str, **params) -> None:
         self.command(*render(name, **params))
@@ -131,8 +136,7 @@ class Engine:
                      "stable limit of the stiffest contact (dem.timestep_safety, dem.timestep_s)"
                      if "Lost atoms" in str(exc) else "")
             cls = InstabilityError if cause else EngineError
-            text = " ".join(str(exc).split())
-            raise cls(f"[{stage}] LAMMPS failed during the run at step {self.step}: {text}{cause}") from None
+            raise cls(f"[{stage}] LAMMPS failed during the run at step {self.step}: {_one_line(exc)}{cause}") from None
         steps = self.step - start
         state = self.walls()
         values = np.concatenate([state["position_m"], state["stress_pa"],

@@ -94,9 +94,14 @@ def _prepare(out: Path, scene: Scene, resume: bool, force: bool) -> None:
         raise RunExistsError(f"--resume: the scene differs from the one {out} was started with")
 
 
+def _scene_data(scene: Scene) -> dict:
+    """The scene as resolved, as plain JSON data (what scene.json holds)."""
+    return json.loads(scene.model_dump_json())
+
+
 def _same_scene(out: Path, scene: Scene) -> bool:
     stored = out / "scene.json"
-    return stored.exists() and json.loads(stored.read_text()) == json.loads(scene.model_dump_json())
+    return stored.exists() and json.loads(stored.read_text()) == _scene_data(scene)
 
 
 def run_scene(scene: Scene, out: Path, resume: bool = False, force: bool = False) -> dict:
@@ -115,7 +120,7 @@ def run_scene(scene: Scene, out: Path, resume: bool = False, force: bool = False
         progress = Progress(oed.is_root)
         if oed.is_root:
             _prepare(out, scene, resume, force)
-            report.write_json(out / "scene.json", json.loads(scene.model_dump_json()))
+            report.write_json(out / "scene.json", _scene_data(scene))
         state = out / "state"
 
         seated = _load_record(state, "seated") if resume else None
@@ -213,7 +218,7 @@ def _report(oed: Oedometer, scene: Scene, out: Path, seated: Seated, calibration
     calib = {**asdict(calibration), "k_w_undrained_n_m": undrained.k_w_undrained_n_m,
              "u_initial_pa": undrained.u_initial_pa, "u_undrained_pa": undrained.u_measured_pa,
              "c_v_m2_s": undrained.c_v_m2_s, "height_m": undrained.height_m,
-             "seated_porosity": seated.porosity, "scene": json.loads(scene.model_dump_json())}
+             "seated_porosity": seated.porosity, "scene": _scene_data(scene)}
     mv_cf = calibration.m_v_closed_form_m2_n
     steps = (seated.dem_steps + calibration.dem_steps + undrained.dem_steps + int(stage_rows["dem_steps"].sum()))
     summary = report.summarize(stage_rows, layer_rows, s_final, {
