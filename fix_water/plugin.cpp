@@ -2,6 +2,7 @@
 #include "lammpsplugin.h"
 
 #include "activate_water.h"
+#include "adopt_contact_history.h"
 #include "compute_water_stress_atom.h"
 #include "fix_oedometer.h"
 #include "pair_water.h"
@@ -15,6 +16,7 @@ static Compute *compute_water_stress_creator(LAMMPS *lmp, int narg, char **arg)
   return new ComputeWaterStressAtom(lmp, narg, arg);
 }
 static Command *activate_water_creator(LAMMPS *lmp) { return new ActivateWater(lmp); }
+static Command *adopt_contact_history_creator(LAMMPS *lmp) { return new AdoptContactHistory(lmp); }
 
 extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
 {
@@ -46,5 +48,10 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   plugin.name = "activate_water";
   plugin.info = "record the water reference state";
   plugin.creator.v1 = (lammpsplugin_factory1 *) &activate_water_creator;
+  (*register_plugin)(&plugin, lmp);
+
+  plugin.name = "adopt_contact_history";
+  plugin.info = "keep the granular contact history across read_restart";
+  plugin.creator.v1 = (lammpsplugin_factory1 *) &adopt_contact_history_creator;
   (*register_plugin)(&plugin, lmp);
 }

@@ -25,6 +25,14 @@ def b_parameter(porosity: float, water_compressibility: float, skeleton_compress
     return 1.0 / (1.0 + porosity * water_compressibility / skeleton_compressibility)
 
 
+PACK_FRICTION_TOLERANCE = 2e-3  # brentq's tolerance on the compaction friction
+
+
+class _PackingFound(Exception):
+    def __init__(self, friction: float):
+        self.friction = friction
+
+
 class Oedometer:
     """One scene on one engine. Files go to out_dir (rank 0 only)."""
 
@@ -49,22 +57,29 @@ class Oedometer:
 
     # --- building and restoring the LAMMPS system ----------------------------------
     def _initial_walls(self) -> list[float]:
-        nx, ny, nz = self.scene.packing.lattice
-        d = self.diameter
-        return [0.0, nx * d, 0.0, ny * d, 0.0, nz * d]
+        p, d = self.scene.packing, self.diameter
+        if p.kind == "lattice":
+            nx, ny, nz = p.lattice
+            return [0.0, nx * d, 0.0, ny * d, 0.0, nz * d]
+        solids = p.n_particles * self.volume_particle
+        height = solids / (1.0 - p.insertion_porosity) / (p.base_m[0] * p.base_m[1])
+        return [0.0, p.base_m[0], 0.0, p.base_m[1], 0.0, height]
 
     def _box(self, walls) -> dict:
         margin = 2 * self.diameter
         return {f"box_{s}_{a}": walls[2 * i + (s == "hi")] + (margin if s == "hi" else -margin)
                 for i, a in enumerate("xyz") for s in ("lo", "hi")}
 
-    def _styles(self, walls) -> None:
+    def _contacts(self, friction: float) -> None:
+        self.engine.fragment("contacts", water_state="active" if self.water_active else "",
+                             kn_contact=0.5 * self.k_ball, kt_contact=self.k_tangential, friction=friction,
+                             skin_m=self.scene.dem.neighbor_skin_fraction * self.radius)
+
+    def _styles(self, walls, friction: float | None = None) -> None:
         """Everything after atoms and box: the same on a fresh build and on a restore."""
         e, s = self.engine, self.scene
         e.fragment("water_properties")
-        e.fragment("contacts", water_state="active" if self.water_active else "",
-                   kn_contact=0.5 * self.k_ball, kt_contact=self.k_tangential,
-                   friction=s.contact.friction, skin_m=s.dem.neighbor_skin_fraction * self.radius)
+        self._contacts(s.contact.friction if friction is None else friction)
         if s.load.gravity_m_s2 > 0:  # a scene without gravity gets no gravity fix
             e.fragment("gravity", gravity_m_s2=s.load.gravity_m_s2, density_kg_m3=s.packing.density_kg_m3)
         e.fragment("walls", **dict(zip(WALLS, walls)), kn_ball=self.k_ball, kn_wall=self.k_wall,
@@ -79,15 +94,87 @@ class Oedometer:
             e.fragment("layers")
         self.set_timestep()
 
-    def pack(self) -> None:
-        """Regular packing: a simple-cubic lattice of touching spheres (Table 1)."""
+    def pack(self) -> float:
+        """Build the packing; returns the wall time spent (s)."""
+        t0 = time.perf_counter()
         e, p = self.engine, self.scene.packing
         e.phase = "pack"
         walls = self._initial_walls()
         e.fragment("system", newton="on", **self._box(walls))
-        nx, ny, nz = p.lattice
-        e.fragment("lattice", diameter_m=self.diameter, density_kg_m3=p.density_kg_m3, nx=nx, ny=ny, nz=nz)
+        if p.kind == "lattice":  # regular packing: simple-cubic lattice of touching spheres (Table 1)
+            nx, ny, nz = p.lattice
+            e.fragment("lattice", diameter_m=self.diameter, density_kg_m3=p.density_kg_m3, nx=nx, ny=ny, nz=nz)
+            self._styles(walls)
+        else:
+            self._pack_random(walls)
+        return time.perf_counter() - t0
+
+    def _pack_random(self, walls) -> None:
+        """Irregular packing (Table 3): random insertion at a loose porosity, then, without
+        gravity, 1D compaction by the top wall to the seating stress with a reduced friction mu_c, and
+        re-seating with the scene's friction. The final porosity grows with mu_c: brentq
+        finds the mu_c that gives the target (every trial from the same inserted state)."""
+        from scipy.optimize import brentq
+
+        e, p = self.engine, self.scene.packing
+        r = self.radius
+        e.fragment("random_insert", xlo=walls[0] + r, xhi=walls[1] - r, ylo=walls[2] + r, yhi=walls[3] - r,
+                   zlo=walls[4] + r, zhi=walls[5] - r, n_particles=p.n_particles, seed=p.seed,
+                   diameter_m=self.diameter, density_kg_m3=p.density_kg_m3)
+        if self.engine.lmp.get_natoms() != p.n_particles:
+            raise EngineError(f"[pack] only {self.engine.lmp.get_natoms()} of {p.n_particles} spheres fit at "
+                              f"packing.insertion_porosity = {p.insertion_porosity}: raise it")
         self._styles(walls)
+        self.checkpoint("inserted", {})
+        trials = self.packing_trials = []  # (mu_c, porosity) per compaction
+
+        def porosity_after(mu_c: float) -> float:
+            self.restore("inserted")
+            self._contacts(mu_c)
+            if self.scene.load.gravity_m_s2 > 0:
+                e.command("variable gravity_m_s2 equal 0.0")  # no sedimentation while compacting
+            seat = self.scene.load.seating_stress_pa
+            # 1D compaction: the base keeps its size (Table 3's 75 x 75 mm), only the top moves
+            e.command("fix_modify walls fixed all", f"fix_modify walls servo zhi {seat}",
+                      f"fix_modify walls vmax {2e-3 * r / self.dt:.6g}")
+            self.equilibrate(f"pack: compaction with friction {mu_c:.4f}")
+            e.command(f"fix_modify walls vmax {1e-3 * r / self.dt:.6g}",
+                      f"fix_modify walls servo all {seat}", "fix_modify walls fixed zlo")
+            self._contacts(self.scene.contact.friction)
+            if self.scene.load.gravity_m_s2 > 0:
+                e.command(f"variable gravity_m_s2 equal {self.scene.load.gravity_m_s2}")
+            self.equilibrate(f"pack: re-seating after friction {mu_c:.4f}")
+            n = self.porosity(self.walls()["position_m"])
+            trials.append((mu_c, n))
+            if abs(n - p.porosity_target) <= p.porosity_tolerance:
+                raise _PackingFound(mu_c)
+            return n - p.porosity_target
+
+        try:
+            self._bracket_compaction_friction(porosity_after, brentq)
+        except _PackingFound as found:  # the engine holds the packing that met the target
+            self.compaction_friction = found.friction
+
+    def _bracket_compaction_friction(self, porosity_after, brentq) -> None:
+        p = self.scene.packing
+        lo, hi = 0.0, self.scene.contact.friction
+        f_lo = porosity_after(lo)
+        if f_lo > 0:
+            raise EngineError(f"[pack] even frictionless compaction leaves porosity {f_lo + p.porosity_target:.4f} "
+                              f"> packing.porosity_target = {p.porosity_target} (a box this small is loose "
+                              "near its walls): lower the target or enlarge packing.base_m")
+        f_hi = porosity_after(hi)
+        if f_hi < 0:
+            raise EngineError(f"[pack] compaction at the scene's friction already gives porosity "
+                              f"{f_hi + p.porosity_target:.4f} < packing.porosity_target = {p.porosity_target}")
+        try:
+            mu = brentq(porosity_after, lo, hi, xtol=PACK_FRICTION_TOLERANCE, maxiter=8)
+        except RuntimeError:  # brentq out of iterations
+            mu = min(self.packing_trials, key=lambda t: abs(t[1] - p.porosity_target))[0]
+        porosity_after(mu)  # within xtol of the root but not of the target: the porosity is noisy
+        raise EngineError(f"[pack] no compaction friction in [0, {hi}] gives porosity "
+                          f"{p.porosity_target} +/- {p.porosity_tolerance} (closest: friction {mu:.4f}); "
+                          "try another packing.seed or widen packing.porosity_tolerance")
 
     def restore(self, name: str) -> None:
         e = self.engine
@@ -95,6 +182,7 @@ class Oedometer:
         e.command("clear", "units si", "atom_style sphere", "newton on",
                   f"read_restart {self.state_dir / (name + '.restart')}", "comm_modify vel yes")
         self._styles(self._initial_walls())  # wall positions come back from the restart
+        e.command("adopt_contact_history")  # else the tangential forces restart from zero
 
     def checkpoint(self, name: str, record) -> None:
         """State (LAMMPS restart) and record (JSON), each written atomically."""
@@ -205,10 +293,8 @@ class Oedometer:
                             "fix_modify walls fixed zlo")
         steps = self.equilibrate("seat")
         w = self.walls()
-        record = Seated(list(w["position_m"]), list(w["stress_pa"]), self.porosity(w["position_m"]),
-                        steps, time.perf_counter() - t0)
-        self.checkpoint("seated", asdict(record))
-        return record
+        return Seated(list(w["position_m"]), list(w["stress_pa"]), self.porosity(w["position_m"]),
+                      steps, time.perf_counter() - t0)
 
     def _load(self, stage: str, axes: str) -> tuple[int, dict]:
         """Servo the walls of `axes` to seating + increment (others fixed), equilibrate."""
@@ -346,7 +432,15 @@ class Oedometer:
         steps = [0]
         label = f"stage {index} (t = {time_s:g} s)"
 
+        start = f"stage_{index - 1:03d}" if index > 1 else "undrained"
+        trials = [0]
+
         def evaluate(beta):
+            # Every trial from the stage's start: the accepted state then has a monotone
+            # history (the skeleton is frictional, so trial-and-error K_w cycles ratchet it).
+            if trials[0] and s.dissipation.trial_start == "stage":
+                self.restore(start)
+            trials[0] += 1
             self.set_water_stiffness(stiffness_from_beta(beta, undrained.k_w_undrained_n_m, self.k_ball))
             steps[0] += self.equilibrate(label)
             self._last_porosity = self.porosity(self.walls()["position_m"])

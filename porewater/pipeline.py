@@ -1,6 +1,7 @@
 """Runs a scene through its phases with checkpoints, resume and the final report."""
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import shutil
@@ -22,6 +23,17 @@ from .scene import Scene
 
 class RunExistsError(RuntimeError):
     pass
+
+
+def packing_cache(scene: Scene) -> Path | None:
+    """Where a random packing's seated state is kept, keyed by everything that shapes it."""
+    if scene.packing.kind != "random":
+        return None
+    key = json.dumps({"packing": scene.packing.model_dump(), "contact": scene.contact.model_dump(),
+                      "seating_stress_pa": scene.load.seating_stress_pa, "gravity": scene.load.gravity_m_s2,
+                      "dem": scene.dem.model_dump()}, sort_keys=True)
+    root = Path(os.environ.get("POREWATER_CACHE", Path(__file__).resolve().parent.parent / "runs" / ".packings"))
+    return root / hashlib.sha1(key.encode()).hexdigest()[:16]
 
 
 class Progress:
@@ -124,11 +136,30 @@ def run_scene(scene: Scene, out: Path, resume: bool = False, force: bool = False
         state = out / "state"
 
         seated = _load_record(state, "seated") if resume else None
-        if seated is None:
-            progress.log(f"pack: {scene.packing.kind} {scene.packing.lattice}, {scene.n_particles} particles")
-            oed.pack()
-            seated = Seated(**asdict(oed.seat()))
-            progress.phase(f"seat: {seated.dem_steps} steps, porosity {seated.porosity:.4f}")
+        cache = packing_cache(scene)
+        if seated is None and cache is not None and (cache / "seated.restart").exists():
+            if oed.is_root:
+                state.mkdir(parents=True, exist_ok=True)
+                for name in ("seated.restart", "seated.json"):
+                    shutil.copyfile(cache / name, state / name)
+            oed.restore("seated")  # LAMMPS reads a restart on rank 0 only: no race with the copy
+            seated = Seated(**_load_record(cache, "seated")["record"])
+            progress.phase(f"seat: cached packing {cache.name}, porosity {seated.porosity:.4f} "
+                           f"(built in {seated.pack_s:.1f} s)")
+        elif seated is None:
+            progress.log(f"pack: {scene.packing.kind}, {scene.n_particles} particles")
+            pack_s = oed.pack()
+            seated = oed.seat()
+            seated.pack_s = pack_s
+            seated.compaction_friction = getattr(oed, "compaction_friction", None)
+            seated.packing_trials = len(getattr(oed, "packing_trials", []))
+            oed.checkpoint("seated", asdict(seated))
+            progress.phase(f"seat: {seated.dem_steps} steps, porosity {seated.porosity:.4f}, "
+                           f"packing {pack_s:.1f} s + seating {seated.wall_s:.1f} s")
+            if cache is not None and oed.is_root:
+                cache.mkdir(parents=True, exist_ok=True)
+                for name in ("seated.restart", "seated.json"):
+                    shutil.copyfile(state / name, cache / name)
         else:
             seated = Seated(**seated["record"])
             progress.phase("seat: resumed from its checkpoint")

@@ -11,6 +11,9 @@ class Seated:
     porosity: float
     dem_steps: int
     wall_s: float
+    pack_s: float = 0.0
+    compaction_friction: float | None = None  # random packing: the mu_c that met the target
+    packing_trials: int = 0  # compactions the packing took
 
 
 @dataclass

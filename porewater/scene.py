@@ -21,11 +21,53 @@ class _Section(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=False, frozen=True)
 
 
-class Packing(_Section):
+class LatticePacking(_Section):
+    """Regular packing: simple-cubic lattice of touching spheres (Table 1)."""
     kind: Literal["lattice"] = "lattice"
     lattice: tuple[Annotated[int, Field(ge=1)], Annotated[int, Field(ge=1)], Annotated[int, Field(ge=1)]]
     radius_m: Positive
     density_kg_m3: Positive
+
+    @property
+    def n_particles(self) -> int:
+        return self.lattice[0] * self.lattice[1] * self.lattice[2]
+
+    @property
+    def rows(self) -> int:
+        return self.lattice[2]
+
+
+class RandomPacking(_Section):
+    """Irregular packing (Table 3): random insertion, frictionless compaction to the target
+    porosity, seating with the scene's friction; cached by its parameters."""
+    kind: Literal["random"]
+    n_particles: Annotated[int, Field(ge=8)]
+    porosity_target: Annotated[float, Field(ge=0.30, le=0.55)]  # random packings of spheres
+    porosity_tolerance: Annotated[float, Field(gt=0.0, le=0.02)] = 0.002
+    seed: Annotated[int, Field(ge=1)] = 1
+    base_m: tuple[Positive, Positive]  # oedometer length and width
+    radius_m: Positive
+    density_kg_m3: Positive
+    insertion_porosity: Annotated[float, Field(gt=0.55, lt=0.95)] = 0.8
+
+    @property
+    def height_estimate_m(self) -> float:
+        solids = self.n_particles * 4.0 / 3.0 * 3.141592653589793 * self.radius_m**3
+        return solids / (1.0 - self.porosity_target) / (self.base_m[0] * self.base_m[1])
+
+    @property
+    def rows(self) -> int:
+        """Particle diameters that fit in the sample height."""
+        return int(self.height_estimate_m / (2 * self.radius_m))
+
+    @model_validator(mode="after")
+    def _fits(self):
+        if min(self.base_m) < 4 * self.radius_m:
+            raise ValueError(f"base_m {self.base_m} is narrower than two particle diameters")
+        if self.height_estimate_m < 4 * self.radius_m:
+            raise ValueError(f"{self.n_particles} particles at porosity {self.porosity_target} make a sample "
+                             f"{self.height_estimate_m * 1e3:.2f} mm high, under two diameters")
+        return self
 
 
 class Contact(_Section):
@@ -60,6 +102,7 @@ class Dissipation(_Section):
     max_iterations: Annotated[int, Field(ge=1)] = 16
     stall_iterations: Annotated[int, Field(ge=1)] = 2  # no 3 % improvement this often: best_attainable
     solver: Literal["broyden", "bisection"] = "broyden"
+    trial_start: Literal["stage", "previous_trial"] = "stage"
 
     @model_validator(mode="after")
     def _increasing(self):
@@ -94,6 +137,9 @@ class Output(_Section):
     dump: bool = True
 
 
+Packing = Annotated[LatticePacking | RandomPacking, Field(discriminator="kind")]
+
+
 class Scene(_Section):
     name: str
     description: str = ""
@@ -108,15 +154,14 @@ class Scene(_Section):
 
     @model_validator(mode="after")
     def _geometry(self):
-        rows = self.packing.lattice[2]
+        rows = self.packing.rows
         if self.dissipation.layers > rows:
             raise ValueError(f"dissipation.layers = {self.dissipation.layers} exceeds the {rows} particle rows")
         return self
 
     @property
     def n_particles(self) -> int:
-        nx, ny, nz = self.packing.lattice
-        return nx * ny * nz
+        return self.packing.n_particles
 
 
 def _set_key(data: dict, dotted: str, value) -> None:
@@ -157,7 +202,10 @@ def resolve_path(scene: str) -> Path:
 def _format_errors(path: Path, error: ValidationError) -> str:
     lines = [f"scene {path}: {error.error_count()} problem(s)"]
     for item in error.errors():
-        key = ".".join(str(p) for p in item["loc"]) or "(scene)"
+        loc = list(item["loc"])
+        if loc[:1] == ["packing"] and loc[1:2] in (["lattice"], ["random"]):
+            del loc[1]  # pydantic names the packing kind it tried: not a key of the file
+        key = ".".join(str(p) for p in loc) or "(scene)"
         if item["type"] == "extra_forbidden":
             lines.append(f"  {key}: unknown key")
         elif item["type"] == "missing":
