@@ -38,8 +38,9 @@ class LatticePacking(_Section):
 
 
 class RandomPacking(_Section):
-    """Irregular packing (Table 3): random insertion, frictionless compaction to the target
-    porosity, seating with the scene's friction; cached by its parameters."""
+    """Irregular packing (Table 3): random insertion, 1D compaction by the top wall with the
+    reduced friction (brentq) that meets porosity_target +/- porosity_tolerance after seating
+    with the scene's friction; cached by its parameters (runs/.packings or $POREWATER_CACHE)."""
     kind: Literal["random"]
     n_particles: Annotated[int, Field(ge=8)]
     porosity_target: Annotated[float, Field(ge=0.30, le=0.55)]  # random packings of spheres
@@ -102,7 +103,7 @@ class Dissipation(_Section):
     max_iterations: Annotated[int, Field(ge=1)] = 16
     stall_iterations: Annotated[int, Field(ge=1)] = 2  # no 3 % improvement this often: best_attainable
     solver: Literal["broyden", "bisection"] = "broyden"
-    trial_start: Literal["stage", "previous_trial"] = "stage"
+    trial_start: Literal["stage", "previous_trial"] = "previous_trial"  # "stage": frictional packings
 
     @model_validator(mode="after")
     def _increasing(self):

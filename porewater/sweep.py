@@ -24,8 +24,11 @@ COLUMNS = ["wall_s", "dem_steps", "n_particles", "layers", "settlement_rms_error
 
 
 def _resolution(scene: Scene, factor: int) -> list[str]:
-    nx, ny, nz = scene.packing.lattice
+    """factor times the particle rows on the same base; T_v = c_v t / H^2 kept."""
     times = [t * factor**2 for t in scene.dissipation.times_s]
+    if scene.packing.kind == "random":
+        return [f"packing.n_particles={scene.packing.n_particles * factor}", f"dissipation.times_s={times}"]
+    nx, ny, nz = scene.packing.lattice
     return [f"packing.lattice=[{nx},{ny},{nz * factor}]", f"dissipation.times_s={times}"]
 
 
@@ -72,7 +75,7 @@ def run_sweep(scene_name: str, out: Path, overrides: list[str], grid: dict | Non
         row["layers"] = scene.dissipation.layers
         row.update({"timestep_safety": scene.dem.timestep_safety, "unbalanced_ratio": scene.dem.unbalanced_ratio,
                     "local_damping": scene.dem.local_damping, "density_scaling": scene.dem.density_scaling,
-                    "solver": scene.dissipation.solver, "rows": scene.packing.lattice[2]})
+                    "solver": scene.dissipation.solver, "rows": scene.packing.rows})
         rows.append(row)
     frame = pd.DataFrame(rows)
     if frame["wall_s"].notna().all():

@@ -1,0 +1,47 @@
+"""The tangential contact history survives write_restart / clear / read_restart (the
+restores between stages): with it, the forces after a restore equal those before."""
+import numpy as np
+import pytest
+
+from small import K_BALL, K_WALL, RADIUS, forces, system
+
+
+def _sheared_pair(tmp_path):
+    """Two overlapping spheres, one slid sideways below the Coulomb limit: a tangential spring."""
+    e = system([(0.0, 0.0, 0.0), (2 * RADIUS - 2e-6, 0.0, 0.0)])
+    e.command("velocity all set 0 0 0", "group slider id 2", "velocity slider set 0.0 1e-3 0.0",
+              "fix hold all setforce 0.0 0.0 0.0", "run 20", "unfix hold", "velocity all set 0 0 0")
+    before = forces(e)
+    e.command(f"write_restart {tmp_path / 'pair.restart'}")
+    return e, before
+
+
+def _restore(e, tmp_path, adopt: bool):
+    e.command("clear", "units si", "atom_style sphere", "newton on",
+              f"read_restart {tmp_path / 'pair.restart'}", "comm_modify vel yes")
+    e.fragment("water_properties")
+    e.fragment("contacts", water_state="", kn_contact=0.5 * K_BALL, kt_contact=0.5 * K_BALL,
+               friction=0.5, skin_m=0.2 * RADIUS)
+    e.fragment("walls", xlo=-0.01, xhi=0.01, ylo=-0.01, yhi=0.01, zlo=-0.01, zhi=0.01, kn_ball=K_BALL,
+               kn_wall=K_WALL, wall_water="rigid", gain=0.5, vmax=0.1, servo_tolerance=1e-4, check_every=25)
+    e.command("fix integrate all nve/sphere", "timestep 1e-7")
+    if adopt:
+        e.command("adopt_contact_history")
+    return forces(e)
+
+
+def test_restore_keeps_the_tangential_force(tmp_path):
+    e, before = _sheared_pair(tmp_path)
+    tangential = abs(before[1, 1])
+    # kt * slip (2e-8 m), under mu * normal force: a spring, not sliding
+    assert tangential == pytest.approx(0.5 * K_BALL * 20 * 1e-7 * 1e-3, rel=0.05)
+    after = _restore(e, tmp_path, adopt=True)
+    np.testing.assert_allclose(after, before, rtol=1e-12, atol=1e-15)
+
+
+def test_without_it_lammps_drops_the_history(tmp_path):
+    """The control: a plain read_restart after `clear` loses the tangential spring."""
+    e, before = _sheared_pair(tmp_path)
+    after = _restore(e, tmp_path, adopt=False)
+    assert abs(after[1, 1]) < 1e-3 * abs(before[1, 1])
+    assert after[1, 0] == pytest.approx(before[1, 0], rel=1e-8)  # the normal force stays
