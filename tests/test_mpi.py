@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 
 HERE = Path(__file__).resolve().parent
@@ -51,3 +52,23 @@ def test_kw_written_from_numpy_acts_on_ghost_pairs(results):
         water, ref = np.array(r["water_forces"]), np.array(r["ref_water_forces"])
         assert np.abs(ref).max() > 0
         assert np.allclose(water, ref, rtol=1e-8, atol=1e-8 * np.abs(ref).max())
+
+
+CONVERGED = ["--set", "dem.unbalanced_ratio=1e-8", "--set", "dem.servo_tolerance=1e-8"]
+
+
+def test_whole_run_on_two_ranks_equals_serial(tmp_path):
+    """mini_loose through run.py on 1 and 2 ranks: the same stages.csv. Equilibria held to
+    1e-8 (the defaults' 1e-4 let the two float paths stop up to 7e-4 apart, README)."""
+    run_py = HERE.parent / "run.py"
+    frames = []
+    for ranks in (1, 2):
+        out = tmp_path / f"np{ranks}"
+        r = subprocess.run([str(MPIRUN), "-np", str(ranks), sys.executable, str(run_py), "mini_loose",
+                            "--out", str(out), *CONVERGED], capture_output=True, text=True, timeout=600)
+        assert r.returncode == 0, r.stderr
+        frames.append(pd.read_csv(out / "stages.csv"))
+    serial, parallel = frames
+    assert list(serial["stage"]) == list(parallel["stage"])
+    np.testing.assert_allclose(parallel["settlement_m"], serial["settlement_m"], rtol=1e-6, atol=0)
+    np.testing.assert_array_equal(parallel["iterations"], serial["iterations"])
