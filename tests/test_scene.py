@@ -46,6 +46,43 @@ def test_bad_values_name_the_key(override, words):
     assert "loose.toml" in str(err.value)
 
 
+@pytest.mark.parametrize("scene, override, words", [
+    ("mini_dense", "packing.kind=hexagonal", ["packing", "kind"]),
+    ("mini_dense", "packing.n_particles=0", ["packing.n_particles"]),
+    ("mini_dense", "packing.porosity_target=0.2", ["packing.porosity_target"]),  # below any sphere packing's
+    ("mini_dense", "packing.porosity_tolerance=0", ["packing.porosity_tolerance"]),
+    ("mini_dense", "packing.base_m=[0.004,0.02]", ["base_m", "narrower than two particle diameters"]),
+    ("mini_dense", "packing.n_particles=8", ["under two diameters"]),
+    ("mini_dense", "packing.lattice=[5,5,5]", ["packing.lattice", "unknown key"]),
+    ("mini_dense", "dissipation.layers=7", ["layers", "exceeds"]),  # 6 rows fit in its height
+    ("loose", "load.seating_stress_pa=-1", ["load.seating_stress_pa"]),
+    ("loose", "fluid.water_compressibility_m2_n=0", ["fluid.water_compressibility_m2_n"]),
+    ("loose", "dissipation.tolerance=1.5", ["dissipation.tolerance"]),
+    ("loose", "dissipation.times_s=[]", ["dissipation.times_s"]),
+    ("loose", "dem.local_damping=1", ["dem.local_damping"]),
+    ("loose", "dem.max_steps=0", ["dem.max_steps"]),
+    ("loose", "undrained.tolerance=0.1", ["undrained.tolerance"]),
+    ("loose", "packing.radius_m=big", ["packing.radius_m", "number"]),
+])
+def test_more_bad_values_name_the_key(scene, override, words):
+    with pytest.raises(SceneError) as err:
+        load_scene(scene, [override])
+    for w in words:
+        assert w in str(err.value)
+    assert f"{scene}.toml" in str(err.value)
+
+
+def test_missing_section_is_named(tmp_path):
+    text = (DECKS / "mini_loose.toml").read_text()
+    start = text.index("[fluid]")
+    end = text.index("[", start + 1)
+    path = tmp_path / "nofluid.toml"
+    path.write_text(text[:start] + text[end:])
+    with pytest.raises(SceneError) as err:
+        load_scene(str(path))
+    assert "fluid: missing" in str(err.value) and "nofluid.toml" in str(err.value)
+
+
 def test_unknown_scene_name():
     with pytest.raises(SceneError, match="no scene named"):
         load_scene("nonexistent")
