@@ -26,6 +26,8 @@ def b_parameter(porosity: float, water_compressibility: float, skeleton_compress
 
 
 PACK_FRICTION_TOLERANCE = 2e-3  # brentq's tolerance on the compaction friction
+PACK_UNBALANCED_RATIO, PACK_SERVO_TOLERANCE = 1e-3, 2e-3  # compaction: jammed, not polished
+PACK_MIN_FRICTION = 0.01  # frictionless packings are floppy: the full dense one took > 200 000 steps
 
 
 class _PackingFound(Exception):
@@ -137,7 +139,10 @@ class Oedometer:
             # 1D compaction: the base keeps its size (Table 3's 75 x 75 mm), only the top moves
             e.command("fix_modify walls fixed all", f"fix_modify walls servo zhi {seat}",
                       f"fix_modify walls vmax {2e-3 * r / self.dt:.6g}")
+            # the compaction only has to jam: a looser criterion, the re-seating then verifies
+            self._equilibrium_criterion(PACK_UNBALANCED_RATIO, PACK_SERVO_TOLERANCE)
             self.equilibrate(f"pack: compaction with friction {mu_c:.4f}")
+            self._equilibrium_criterion(self.scene.dem.unbalanced_ratio, self.scene.dem.servo_tolerance)
             e.command(f"fix_modify walls vmax {1e-3 * r / self.dt:.6g}",
                       f"fix_modify walls servo all {seat}", "fix_modify walls fixed zlo")
             self._contacts(self.scene.contact.friction)
@@ -157,10 +162,10 @@ class Oedometer:
 
     def _bracket_compaction_friction(self, porosity_after, brentq) -> None:
         p = self.scene.packing
-        lo, hi = 0.0, self.scene.contact.friction
+        lo, hi = PACK_MIN_FRICTION, self.scene.contact.friction
         f_lo = porosity_after(lo)
         if f_lo > 0:
-            raise EngineError(f"[pack] even frictionless compaction leaves porosity {f_lo + p.porosity_target:.4f} "
+            raise EngineError(f"[pack] even compaction with friction {lo} leaves porosity {f_lo + p.porosity_target:.4f} "
                               f"> packing.porosity_target = {p.porosity_target} (a box this small is loose "
                               "near its walls): lower the target or enlarge packing.base_m")
         f_hi = porosity_after(hi)
@@ -244,6 +249,11 @@ class Oedometer:
         e.atoms("rmass")[:] = self.mass * np.where(dry > 0, wet / np.maximum(dry, 1e-300), 1.0)
 
     # --- measures -------------------------------------------------------------------
+    def _equilibrium_criterion(self, unbalanced_ratio: float, servo_tolerance: float) -> None:
+        self.engine.command("variable equilibrium delete",
+                            f'variable equilibrium equal "(f_walls[19] < {unbalanced_ratio}) && '
+                            f'(f_walls[20] < {servo_tolerance})"')
+
     def equilibrate(self, stage: str) -> int:
         self.engine.phase = stage
         return self.engine.run_to_equilibrium(stage, self.scene.dem.max_steps)

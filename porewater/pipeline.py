@@ -25,11 +25,14 @@ class RunExistsError(RuntimeError):
     pass
 
 
+PACKING_PROTOCOL = 2  # raise when the packing generator changes: old cached packings are then not reused
+
+
 def packing_cache(scene: Scene) -> Path | None:
     """Where a random packing's seated state is kept, keyed by everything that shapes it."""
     if scene.packing.kind != "random":
         return None
-    key = json.dumps({"packing": scene.packing.model_dump(), "contact": scene.contact.model_dump(),
+    key = json.dumps({"protocol": PACKING_PROTOCOL, "packing": scene.packing.model_dump(), "contact": scene.contact.model_dump(),
                       "seating_stress_pa": scene.load.seating_stress_pa, "gravity": scene.load.gravity_m_s2,
                       "dem": scene.dem.model_dump()}, sort_keys=True)
     root = Path(os.environ.get("POREWATER_CACHE", Path(__file__).resolve().parent.parent / "runs" / ".packings"))
@@ -136,6 +139,7 @@ def run_scene(scene: Scene, out: Path, resume: bool = False, force: bool = False
         state = out / "state"
 
         seated = _load_record(state, "seated") if resume else None
+        packing_s = 0.0  # spent packing in this process
         cache = packing_cache(scene)
         if seated is None and cache is not None and (cache / "seated.restart").exists():
             if oed.is_root:
@@ -150,7 +154,7 @@ def run_scene(scene: Scene, out: Path, resume: bool = False, force: bool = False
             progress.log(f"pack: {scene.packing.kind}, {scene.n_particles} particles")
             pack_s = oed.pack()
             seated = oed.seat()
-            seated.pack_s = pack_s
+            seated.pack_s = packing_s = pack_s
             seated.compaction_friction = getattr(oed, "compaction_friction", None)
             seated.packing_trials = len(getattr(oed, "packing_trials", []))
             oed.checkpoint("seated", asdict(seated))
@@ -224,7 +228,7 @@ def run_scene(scene: Scene, out: Path, resume: bool = False, force: bool = False
         summary = None
         if oed.is_root:
             summary = _report(oed, scene, out, seated, calibration, undrained, stages,
-                              time.perf_counter() - t_start)
+                              time.perf_counter() - t_start, packing_s)
             progress.log(f"done: settlement error rms {100 * summary['settlement_rms_error']:.3f} %, max "
                          f"{100 * summary['settlement_max_error']:.3f} % of s_f; wall {summary['wall_s_total']:.1f} s")
         oed.engine.barrier()
@@ -235,7 +239,7 @@ def run_scene(scene: Scene, out: Path, resume: bool = False, force: bool = False
 
 
 def _report(oed: Oedometer, scene: Scene, out: Path, seated: Seated, calibration: Calibration,
-            undrained: Undrained, stages: list[Stage], wall_s: float) -> dict:
+            undrained: Undrained, stages: list[Stage], wall_s: float, packing_s: float) -> dict:
     stage_rows = pd.DataFrame([s.row() for s in stages])
     layer_rows = pd.DataFrame([asdict(l) for s in stages for l in s.layers])
     s_final = calibration.m_v_m2_n * undrained.u_initial_pa * undrained.height_m
@@ -257,6 +261,11 @@ def _report(oed: Oedometer, scene: Scene, out: Path, seated: Seated, calibration
         / calibration.b_target,
         "m_v_error": abs(calibration.m_v_m2_n - mv_cf) / mv_cf if mv_cf else None,
         "wall_s_total": wall_s,
+        "wall_s_packing": packing_s,  # 0 when the packing came from the cache or a checkpoint
+        "wall_s_calibration": calibration.wall_s,
+        "wall_s_undrained": undrained.wall_s,
+        "wall_s_dissipation": float(stage_rows["wall_s"].sum()),
+        "packing_built_s": seated.pack_s,  # when the packing was first built
         "dem_steps_total": steps,
         "n_particles": scene.n_particles,
         "mpi_ranks": oed.engine.nprocs,

@@ -3,11 +3,15 @@ resolution, one knob at a time around the scene's defaults; sweep.csv and a Pare
 from __future__ import annotations
 
 import json
+import os
+import shutil
+import sys
 from pathlib import Path
 
 import pandas as pd
 
-from .pipeline import run_scene
+from .engine import EngineError
+from .pipeline import packing_cache, run_scene
 from .scene import Scene, load_scene, parse_override
 
 # one alternative per knob around the defaults (the defaults are the first run)
@@ -46,6 +50,21 @@ def points(scene_name: str, overrides: list[str], grid: dict) -> list[tuple[str,
     return out
 
 
+def _share_packing(base: Scene, scene: Scene) -> None:
+    """A knob point of a random-packing scene starts from the default point's packing (its
+    cache key holds the DEM knobs too): the sweep then measures the knob on the phases that
+    follow, not on a new packing. Every rank copies to its own folder and renames it."""
+    src, dst = packing_cache(base), packing_cache(scene)
+    if src is None or src == dst or dst.exists() or not (src / "seated.restart").exists():
+        return
+    tmp = dst.with_name(f"{dst.name}.tmp{os.getpid()}")
+    shutil.copytree(src, tmp)
+    try:
+        tmp.rename(dst)
+    except OSError:  # another rank was first
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
 def pareto(frame: pd.DataFrame) -> pd.Series:
     """True where no other point is both faster and more accurate (settlement RMS)."""
     on = []
@@ -63,25 +82,37 @@ def run_sweep(scene_name: str, out: Path, overrides: list[str], grid: dict | Non
     rows = []
     for label, knobs, extra in points(scene_name, overrides, DEFAULT_GRID if grid is None else grid):
         scene = load_scene(scene_name, overrides + extra)
+        if "resolution" not in knobs:
+            _share_packing(load_scene(scene_name, overrides), scene)
         point_dir = out / label.replace("/", "_").replace("=", "_").replace(" ", "_")
         done = point_dir / "summary.json"
         if done.exists() and not force:  # each point knows whether its output exists
             summary = json.loads(done.read_text())
         else:
-            summary = run_scene(scene, point_dir, resume=(point_dir / "state").exists() and not force,
-                                force=force) or {}
+            try:
+                summary = run_scene(scene, point_dir, resume=(point_dir / "state").exists() and not force,
+                                    force=force) or {}
+            except EngineError as err:  # a point that blows up is a result: record it, go on
+                print(f"sweep: point {label} failed: {err}", file=sys.stderr)
+                summary = {"failed": str(err)}
         row = {"point": label, **{c: summary.get({"wall_s": "wall_s_total", "dem_steps": "dem_steps_total"}.get(c, c))
                                   for c in COLUMNS}}
+        if row["wall_s"] is not None:  # the knobs' cost, not the one-off packing
+            row["wall_s"] -= summary.get("wall_s_packing", 0.0)
         row["layers"] = scene.dissipation.layers
         row.update({"timestep_safety": scene.dem.timestep_safety, "unbalanced_ratio": scene.dem.unbalanced_ratio,
                     "local_damping": scene.dem.local_damping, "density_scaling": scene.dem.density_scaling,
-                    "solver": scene.dissipation.solver, "rows": scene.packing.rows})
+                    "solver": scene.dissipation.solver, "rows": scene.packing.rows,
+                    "failed": summary.get("failed", "")})
         rows.append(row)
     frame = pd.DataFrame(rows)
-    if frame["wall_s"].notna().all():
-        frame["pareto"] = pareto(frame)
+    ok = frame["wall_s"].notna()
+    frame["pareto"] = False
+    frame.loc[ok, "pareto"] = pareto(frame[ok])
+    if os.environ.get("PMI_RANK", "0") == "0":
         write_csv(out / "sweep.csv", frame)
-        _plot(frame, out / "pareto.png", scene_name)
+        if ok.any():
+            _plot(frame[ok], out / "pareto.png", scene_name)
     return frame
 
 

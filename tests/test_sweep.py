@@ -32,3 +32,15 @@ def test_sweep_on_the_mini_scene(tmp_path):
     again = subprocess.run(args, capture_output=True, text=True, timeout=120)  # finished points are reused
     assert again.returncode == 0
     assert pd.read_csv(tmp_path / "sweep.csv")["wall_s"].tolist() == frame["wall_s"].tolist()
+
+
+def test_a_failing_point_is_recorded_and_the_sweep_goes_on(tmp_path):
+    args = [sys.executable, str(ROOT / "run.py"), "sweep", "mini_loose", "--out", str(tmp_path),
+            "--grid", "dem.timestep_s=1e-4", "--set", "dissipation.times_s=[200,3000]"]
+    r = subprocess.run(args, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    frame = pd.read_csv(tmp_path / "sweep.csv", keep_default_na=False)
+    assert frame["point"].tolist() == ["default", "dem.timestep_s=0.0001"]
+    assert frame["failed"][0] == "" and "above the stable limit" in frame["failed"][1]
+    assert frame["pareto"].tolist() == [True, False]
+    assert "point dem.timestep_s=0.0001 failed" in r.stderr
