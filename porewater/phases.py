@@ -234,19 +234,12 @@ class Oedometer:
         self.set_timestep()
 
     def scale_masses(self) -> None:
-        """m_i = m * k_i,wet / k_i,dry over the particle's contacts (K_w,c <= K_w bounds
-        Eq 18's series from above), so sqrt(m_i / k_i) stays at its dry value."""
-        e = self.engine
-        e.command("run 0 post no")  # current contact counts; atoms may migrate: fetch after
-        kw, x, r = e.atoms("d_kw"), e.atoms("x"), e.atoms("radius")
-        n_ball = np.asarray(e.lmp.numpy.extract_compute("contacts", 1, 1), float)[: len(kw)]
-        walls = self.walls()["position_m"]
-        gaps = np.concatenate([x - walls[0::2], walls[1::2] - x], axis=1)
-        n_wall = np.sum(gaps < r[:, None] * (1 + 1e-9), axis=1)
-        k_wall_water = (kw * self.k_wall / (kw + self.k_wall) if self.scene.contact.wall_water == "series" else kw)
-        dry = n_ball * 0.5 * self.k_ball + n_wall * self.k_ball_wall
-        wet = dry + n_ball * kw + n_wall * k_wall_water
-        e.atoms("rmass")[:] = self.mass * np.where(dry > 0, wet / np.maximum(dry, 1e-300), 1.0)
+        """m_i = m (1 + 2 K_w,i / K_ball): the ball-ball contact is the stiffest one a particle
+        can have (0.5 K_ball + K_w,c with K_w,c <= K_w,i, Eq 18; the walls' series is stiffer
+        when dry), so sqrt(m_i / k) stays at or above its dry value on every contact, also on
+        those that form during the run (a rattler wets the moment it touches)."""
+        kw = self.engine.atoms("d_kw")
+        self.engine.atoms("rmass")[:] = self.mass * (1.0 + 2.0 * kw / self.k_ball)
 
     # --- measures -------------------------------------------------------------------
     def _equilibrium_criterion(self, unbalanced_ratio: float, servo_tolerance: float) -> None:

@@ -121,7 +121,10 @@ def _same_scene(out: Path, scene: Scene) -> bool:
 
 def run_scene(scene: Scene, out: Path, resume: bool = False, force: bool = False) -> dict:
     out = Path(out)
-    if resume and not force and (out / "summary.json").exists():
+    # --force starts afresh: rank 0 clears the folder while the other ranks would still
+    # see its old checkpoints and take another path through the phases (a deadlock)
+    resume = resume and not force
+    if resume and (out / "summary.json").exists():
         if not _same_scene(out, scene):
             raise RunExistsError(f"--resume: the scene differs from the one {out} was run with")
         if os.environ.get("PMI_RANK", "0") == "0":  # before LAMMPS starts: the rank from MPICH's launcher

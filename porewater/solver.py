@@ -43,6 +43,7 @@ def _stops(u_ratio, alpha, tolerance, floor) -> list[str]:
 REGULARIZATION = 0.01  # Tikhonov damping, relative to the Jacobian's largest singular value
 BETA_MIN = 1e-8  # log(beta) needs a floor; K_w(1e-8) is dry for any practical K_w0
 FD_STEP = 0.1  # in log(beta)
+BRACKET_MIN = 1e-6  # bisection: a bracket this narrow holds no better beta
 
 
 def warm_start(previous: LayerSolution, alpha, floor: float) -> np.ndarray:
@@ -154,11 +155,14 @@ def solve_bisection(evaluate: Callable[[np.ndarray], np.ndarray], alpha, beta_st
                     tolerance: float, floor: float, max_iterations: int, stall_iterations: int,
                     on_iteration: Callable | None = None) -> LayerSolution:
     """The paper's bisection (Eqs 37-38, Fig 7), all layers stepped together: first trial
-    beta = alpha, bracket [0, 1]; a layer within tolerance keeps its beta."""
+    beta = alpha, bracket [0, 1]; a layer within tolerance keeps its beta. It stops at the
+    tolerance, at max_iterations, or when every open bracket has shrunk below BRACKET_MIN
+    (the target is not inside it: best_attainable). The residual of a bisection does not fall
+    monotonically, so stall_iterations (a stall test for the secant solver) does not apply."""
     alpha = np.asarray(alpha, float)
     lo, hi = np.zeros_like(alpha), np.ones_like(alpha)
     beta = np.clip(np.asarray(beta_start, float), 0.0, 1.0)
-    best, history, stall, n_eval = None, [], 0, 0
+    best, history, n_eval = None, [], 0
     while True:
         u = evaluate(beta)
         n_eval += 1
@@ -167,13 +171,11 @@ def solve_bisection(evaluate: Callable[[np.ndarray], np.ndarray], alpha, beta_st
         history.append(worst)
         if on_iteration:
             on_iteration(n_eval, worst)
-        if best is None or worst < best[0] * 0.98:
-            best, stall = (worst, beta.copy(), u.copy()), 0
-        else:
-            stall += 1
-        if worst <= 1.0 or n_eval >= max_iterations or stall >= stall_iterations:
-            break
+        if best is None or worst < best[0]:
+            best = (worst, beta.copy(), u.copy())
         open_ = np.abs(r) > 1.0
+        if worst <= 1.0 or n_eval >= max_iterations or np.all((hi - lo)[open_] < BRACKET_MIN):
+            break
         hi = np.where(open_ & (r > 0), beta, hi)  # Q_n > 0: too much pressure left
         lo = np.where(open_ & (r < 0), beta, lo)
         beta = np.where(open_, 0.5 * (lo + hi), beta)

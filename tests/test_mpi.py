@@ -72,3 +72,15 @@ def test_whole_run_on_two_ranks_equals_serial(tmp_path):
     assert list(serial["stage"]) == list(parallel["stage"])
     np.testing.assert_allclose(parallel["settlement_m"], serial["settlement_m"], rtol=1e-6, atol=0)
     np.testing.assert_array_equal(parallel["iterations"], serial["iterations"])
+
+
+def test_force_over_a_finished_run_on_two_ranks(tmp_path):
+    """--resume --force (what `make run ARGS=--force` passes) over a finished run: every rank
+    starts afresh. It used to deadlock: rank 0 cleared the folder while rank 1 resumed."""
+    cmd = [str(MPIRUN), "-np", "2", sys.executable, str(HERE.parent / "run.py"), "mini_loose",
+           "--out", str(tmp_path), "--set", "dissipation.times_s=[200,3000]"]
+    first = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert first.returncode == 0, first.stderr
+    again = subprocess.run(cmd + ["--resume", "--force"], capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0, again.stderr
+    assert "seat:" in again.stderr and "resumed" not in again.stderr
