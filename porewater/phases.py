@@ -8,6 +8,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
+from scipy.optimize import brentq
 
 from postproc import porosity as porosity_mod
 from postproc import terzaghi
@@ -116,8 +117,6 @@ class Oedometer:
         gravity, 1D compaction by the top wall to the seating stress with a reduced friction mu_c, and
         re-seating with the scene's friction. The final porosity grows with mu_c: brentq
         finds the mu_c that gives the target (every trial from the same inserted state)."""
-        from scipy.optimize import brentq
-
         e, p = self.engine, self.scene.packing
         r = self.radius
         e.fragment("random_insert", xlo=walls[0] + r, xhi=walls[1] - r, ylo=walls[2] + r, yhi=walls[3] - r,
@@ -156,11 +155,11 @@ class Oedometer:
             return n - p.porosity_target
 
         try:
-            self._bracket_compaction_friction(porosity_after, brentq)
+            self._bracket_compaction_friction(porosity_after)
         except _PackingFound as found:  # the engine holds the packing that met the target
             self.compaction_friction = found.friction
 
-    def _bracket_compaction_friction(self, porosity_after, brentq) -> None:
+    def _bracket_compaction_friction(self, porosity_after) -> None:
         p = self.scene.packing
         lo, hi = PACK_MIN_FRICTION, self.scene.contact.friction
         f_lo = porosity_after(lo)
@@ -177,7 +176,7 @@ class Oedometer:
         except RuntimeError:  # brentq out of iterations
             mu = min(self.packing_trials, key=lambda t: abs(t[1] - p.porosity_target))[0]
         porosity_after(mu)  # within xtol of the root but not of the target: the porosity is noisy
-        raise EngineError(f"[pack] no compaction friction in [0, {hi}] gives porosity "
+        raise EngineError(f"[pack] no compaction friction in [{lo}, {hi}] gives porosity "
                           f"{p.porosity_target} +/- {p.porosity_tolerance} (closest: friction {mu:.4f}); "
                           "try another packing.seed or widen packing.porosity_tolerance")
 
@@ -235,9 +234,9 @@ class Oedometer:
 
     def scale_masses(self) -> None:
         """m_i = m (1 + 2 K_w,i / K_ball): the ball-ball contact is the stiffest one a particle
-        can have (0.5 K_ball + K_w,c with K_w,c <= K_w,i, Eq 18; the walls' series is stiffer
-        when dry), so sqrt(m_i / k) stays at or above its dry value on every contact, also on
-        those that form during the run (a rattler wets the moment it touches)."""
+        can have (0.5 K_ball + K_w,c with K_w,c <= K_w,i, Eq 18; a wall contact moves the full
+        mass against less), so sqrt(m_eff / k) stays at or above its dry value on every contact,
+        also on those that form during the run (a rattler wets the moment it touches)."""
         kw = self.engine.atoms("d_kw")
         self.engine.atoms("rmass")[:] = self.mass * (1.0 + 2.0 * kw / self.k_ball)
 

@@ -11,13 +11,13 @@ from pathlib import Path
 import pandas as pd
 
 from .engine import EngineError
-from .pipeline import packing_cache, run_scene
+from .pipeline import RunExistsError, _same_scene, packing_cache, run_scene
 from .scene import Scene, load_scene, parse_override
 
 # one alternative per knob around the defaults (the defaults are the first run)
 DEFAULT_GRID = {
     "dem.timestep_safety": [0.3],
-    "dem.unbalanced_ratio": [3e-4, 3e-5],
+    "dem.unbalanced_ratio": [1e-3, 1e-4, 3e-5],
     "dem.local_damping": [0.5],
     "dem.density_scaling": [True],
     "dissipation.solver": ["bisection"],
@@ -36,6 +36,11 @@ def _resolution(scene: Scene, factor: int) -> list[str]:
     return [f"packing.lattice=[{nx},{ny},{nz * factor}]", f"dissipation.times_s={times}"]
 
 
+def _current(scene: Scene, dotted: str):
+    section, key = dotted.split(".")
+    return getattr(getattr(scene, section), key)
+
+
 def points(scene_name: str, overrides: list[str], grid: dict) -> list[tuple[str, dict, list[str]]]:
     base = load_scene(scene_name, overrides)
     out = [("default", {}, [])]
@@ -43,6 +48,8 @@ def points(scene_name: str, overrides: list[str], grid: dict) -> list[tuple[str,
         for value in values:
             if key == "resolution":
                 out.append((f"rows x{value}", {"resolution": value}, _resolution(base, int(value))))
+            elif _current(base, key) == value:
+                continue  # the default point already is this one
             else:
                 text = str(value).lower() if isinstance(value, bool) else value
                 text = f'"{text}"' if isinstance(value, str) else text
@@ -87,6 +94,9 @@ def run_sweep(scene_name: str, out: Path, overrides: list[str], grid: dict | Non
         point_dir = out / label.replace("/", "_").replace("=", "_").replace(" ", "_")
         done = point_dir / "summary.json"
         if done.exists() and not force:  # each point knows whether its output exists
+            if not _same_scene(point_dir, scene):
+                raise RunExistsError(f"sweep point {label}: {point_dir} holds a run of another scene; "
+                                     "pass --force to rerun it")
             summary = json.loads(done.read_text())
         else:
             try:
