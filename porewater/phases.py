@@ -57,6 +57,8 @@ class Oedometer:
         self.water_active = False
         self.k_w_max = 0.0
         self.dt = None
+        self.compaction_friction = None  # random packing: the mu_c that met the target
+        self.packing_trials: list[tuple[float, float]] = []  # (mu_c, porosity) per compaction
 
     # --- building and restoring the LAMMPS system ----------------------------------
     def _initial_walls(self) -> list[float]:
@@ -90,8 +92,9 @@ class Oedometer:
                    vmax=1e-3 * self.radius / self._timestep(0.0),
                    servo_tolerance=s.dem.servo_tolerance, check_every=s.dem.check_every)
         e.fragment("integrate", damping=s.dem.local_damping)
-        e.fragment("equilibrium", unbalanced_ratio=s.dem.unbalanced_ratio,
-                   servo_tolerance=s.dem.servo_tolerance, check_every=s.dem.check_every)
+        e.fragment("equilibrium_criterion", unbalanced_ratio=s.dem.unbalanced_ratio,
+                   servo_tolerance=s.dem.servo_tolerance)
+        e.fragment("equilibrium", check_every=s.dem.check_every)
         e.fragment("measures")
         if self.water_active:
             e.fragment("layers")
@@ -122,12 +125,13 @@ class Oedometer:
         e.fragment("random_insert", xlo=walls[0] + r, xhi=walls[1] - r, ylo=walls[2] + r, yhi=walls[3] - r,
                    zlo=walls[4] + r, zhi=walls[5] - r, n_particles=p.n_particles, seed=p.seed,
                    diameter_m=self.diameter, density_kg_m3=p.density_kg_m3)
-        if self.engine.lmp.get_natoms() != p.n_particles:
-            raise EngineError(f"[pack] only {self.engine.lmp.get_natoms()} of {p.n_particles} spheres fit at "
+        inserted = self.engine.lmp.get_natoms()
+        if inserted != p.n_particles:
+            raise EngineError(f"[pack] only {inserted} of {p.n_particles} spheres fit at "
                               f"packing.insertion_porosity = {p.insertion_porosity}: raise it")
         self._styles(walls)
         self.checkpoint("inserted", {})
-        trials = self.packing_trials = []  # (mu_c, porosity) per compaction
+        trials = self.packing_trials = []
 
         def porosity_after(mu_c: float) -> float:
             self.restore("inserted")
@@ -242,9 +246,9 @@ class Oedometer:
 
     # --- measures -------------------------------------------------------------------
     def _equilibrium_criterion(self, unbalanced_ratio: float, servo_tolerance: float) -> None:
-        self.engine.command("variable equilibrium delete",
-                            f'variable equilibrium equal "(f_walls[19] < {unbalanced_ratio}) && '
-                            f'(f_walls[20] < {servo_tolerance})"')
+        self.engine.command("variable equilibrium delete")
+        self.engine.fragment("equilibrium_criterion", unbalanced_ratio=unbalanced_ratio,
+                             servo_tolerance=servo_tolerance)
 
     def equilibrate(self, stage: str) -> int:
         self.engine.phase = stage

@@ -39,6 +39,13 @@ def packing_cache(scene: Scene) -> Path | None:
     return root / hashlib.sha1(key.encode()).hexdigest()[:16]
 
 
+def _copy_seated(src: Path, dst: Path) -> None:
+    """The seated checkpoint (restart and record), between a run's state and the cache."""
+    dst.mkdir(parents=True, exist_ok=True)
+    for name in ("seated.restart", "seated.json"):
+        shutil.copyfile(src / name, dst / name)
+
+
 class Progress:
     """tqdm bars on a terminal (one for the phases, one for the stages), plain log lines
     otherwise; silent off rank 0."""
@@ -146,9 +153,7 @@ def run_scene(scene: Scene, out: Path, resume: bool = False, force: bool = False
         cache = packing_cache(scene)
         if seated is None and cache is not None and (cache / "seated.restart").exists():
             if oed.is_root:
-                state.mkdir(parents=True, exist_ok=True)
-                for name in ("seated.restart", "seated.json"):
-                    shutil.copyfile(cache / name, state / name)
+                _copy_seated(cache, state)
             oed.restore("seated")  # LAMMPS reads a restart on rank 0 only: no race with the copy
             seated = Seated(**_load_record(cache, "seated")["record"])
             progress.phase(f"seat: cached packing {cache.name}, porosity {seated.porosity:.4f} "
@@ -158,15 +163,12 @@ def run_scene(scene: Scene, out: Path, resume: bool = False, force: bool = False
             pack_s = oed.pack()
             seated = oed.seat()
             seated.pack_s = packing_s = pack_s
-            seated.compaction_friction = getattr(oed, "compaction_friction", None)
-            seated.packing_trials = len(getattr(oed, "packing_trials", []))
+            seated.compaction_friction, seated.packing_trials = oed.compaction_friction, len(oed.packing_trials)
             oed.checkpoint("seated", asdict(seated))
             progress.phase(f"seat: {seated.dem_steps} steps, porosity {seated.porosity:.4f}, "
                            f"packing {pack_s:.1f} s + seating {seated.wall_s:.1f} s")
             if cache is not None and oed.is_root:
-                cache.mkdir(parents=True, exist_ok=True)
-                for name in ("seated.restart", "seated.json"):
-                    shutil.copyfile(state / name, cache / name)
+                _copy_seated(state, cache)
         else:
             seated = Seated(**seated["record"])
             progress.phase("seat: resumed from its checkpoint")

@@ -23,15 +23,22 @@ def system(positions, radii=None, newton="on", walls=(-0.01, 0.01, -0.01, 0.01, 
         e.command(f"create_atoms 1 single {float(p[0])!r} {float(p[1])!r} {float(p[2])!r}")
     for i, r in enumerate(radii, start=1):
         e.command(f"set atom {i} diameter {float(2 * r)!r} density {DENSITY}")
+    styles(e, walls, wall_water, friction)
+    e.command("compute water_stress all water/stress/atom")
+    return e
+
+
+def styles(e: Engine, walls=(-0.01, 0.01, -0.01, 0.01, -0.01, 0.01), wall_water="rigid",
+           friction=0.5) -> None:
+    """Everything after atoms and box (also after a read_restart): properties, contacts,
+    walls, integration."""
     e.fragment("water_properties")
     e.fragment("contacts", water_state="", kn_contact=0.5 * K_BALL, kt_contact=0.5 * K_BALL,
                friction=friction, skin_m=0.2 * RADIUS)
     xlo, xhi, ylo, yhi, zlo, zhi = walls
     e.fragment("walls", xlo=xlo, xhi=xhi, ylo=ylo, yhi=yhi, zlo=zlo, zhi=zhi, kn_ball=K_BALL,
                kn_wall=K_WALL, wall_water=wall_water, gain=0.5, vmax=0.1, servo_tolerance=1e-4, check_every=25)
-    e.command("fix integrate all nve/sphere", "compute water_stress all water/stress/atom",
-              "timestep 1e-7")
-    return e
+    e.command("fix integrate all nve/sphere", "timestep 1e-7")
 
 
 def forces(e: Engine) -> np.ndarray:

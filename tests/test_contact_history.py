@@ -3,7 +3,7 @@ restores between stages): with it, the forces after a restore equal those before
 import numpy as np
 import pytest
 
-from small import K_BALL, K_WALL, RADIUS, forces, system
+from small import K_BALL, RADIUS, forces, styles, system
 
 
 def _sheared_pair(tmp_path):
@@ -19,12 +19,7 @@ def _sheared_pair(tmp_path):
 def _restore(e, tmp_path, adopt: bool):
     e.command("clear", "units si", "atom_style sphere", "newton on",
               f"read_restart {tmp_path / 'pair.restart'}", "comm_modify vel yes")
-    e.fragment("water_properties")
-    e.fragment("contacts", water_state="", kn_contact=0.5 * K_BALL, kt_contact=0.5 * K_BALL,
-               friction=0.5, skin_m=0.2 * RADIUS)
-    e.fragment("walls", xlo=-0.01, xhi=0.01, ylo=-0.01, yhi=0.01, zlo=-0.01, zhi=0.01, kn_ball=K_BALL,
-               kn_wall=K_WALL, wall_water="rigid", gain=0.5, vmax=0.1, servo_tolerance=1e-4, check_every=25)
-    e.command("fix integrate all nve/sphere", "timestep 1e-7")
+    styles(e)
     if adopt:
         e.command("adopt_contact_history")
     return forces(e)

@@ -16,7 +16,8 @@ def test_servo_reaches_target_and_fixed_wall_stays():
     walls = (0.0, span + 0.05 * RADIUS, 0.0, span + 0.05 * RADIUS, 0.0, span + 0.05 * RADIUS)
     e = system(x, walls=walls, box=0.03)
     e.fragment("integrate", damping=0.7)
-    e.fragment("equilibrium", unbalanced_ratio=1e-4, servo_tolerance=1e-4, check_every=25)
+    e.fragment("equilibrium_criterion", unbalanced_ratio=1e-4, servo_tolerance=1e-4)
+    e.fragment("equilibrium", check_every=25)
     target = 2e4
     e.command(f"fix_modify walls servo all {target}", "fix_modify walls fixed zlo", "timestep 2e-6")
     steps = e.run_to_equilibrium("servo test", 100000)
@@ -54,7 +55,8 @@ def test_density_scaling_never_scales_gravity():
     e.fragment("walls", xlo=0.0, xhi=span, ylo=0.0, yhi=span, zlo=0.0, zhi=span, kn_ball=K_BALL, kn_wall=K_WALL,
                wall_water="rigid", gain=0.5, vmax=0.1, servo_tolerance=1e-5, check_every=25)
     e.fragment("integrate", damping=0.7)
-    e.fragment("equilibrium", unbalanced_ratio=1e-6, servo_tolerance=1e-5, check_every=25)
+    e.fragment("equilibrium_criterion", unbalanced_ratio=1e-6, servo_tolerance=1e-5)
+    e.fragment("equilibrium", check_every=25)
     e.atoms("rmass")[:] *= np.linspace(1, 50, len(x))[e.atoms("id") - 1]  # scaled masses
     e.command("fix_modify walls servo zhi 1e4", "timestep 1e-6")
     e.run_to_equilibrium("gravity test", 200000)
@@ -71,7 +73,8 @@ def test_step_cap_raises_naming_the_stage():
     e = system(jittered_packing(n_side, RADIUS, spacing_ratio=1.02, seed=5), box=0.03,
                walls=(0.0, span, 0.0, span, 0.0, span))
     e.fragment("integrate", damping=0.7)
-    e.fragment("equilibrium", unbalanced_ratio=1e-4, servo_tolerance=1e-4, check_every=25)
+    e.fragment("equilibrium_criterion", unbalanced_ratio=1e-4, servo_tolerance=1e-4)
+    e.fragment("equilibrium", check_every=25)
     e.command("fix_modify walls servo all 2e4", "timestep 2e-6")
     with pytest.raises(EquilibriumError, match=r"\[my stage\] no equilibrium within 50 steps"):
         e.run_to_equilibrium("my stage", 50)
@@ -83,7 +86,8 @@ def test_blow_up_stops_with_a_clear_message():
     n_side = 3
     span = n_side * 2 * RADIUS * 0.995
     e = system(jittered_packing(n_side, RADIUS, seed=5), box=0.01, walls=(0.0, span, 0.0, span, 0.0, span))
-    e.fragment("equilibrium", unbalanced_ratio=1e-4, servo_tolerance=1e-4, check_every=25)
+    e.fragment("equilibrium_criterion", unbalanced_ratio=1e-4, servo_tolerance=1e-4)
+    e.fragment("equilibrium", check_every=25)
     e.command("fix_modify walls servo all 2e4", "timestep 2e-4")  # 100 x the stable step
     with pytest.raises(InstabilityError, match=r"\[blow-up\] .*(left the box|non-finite)"):
         e.run_to_equilibrium("blow-up", 20000)
