@@ -36,7 +36,8 @@ def sweep(argv) -> int:
     except (SceneError, RunExistsError, EngineError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    print(frame.to_string(index=False), file=sys.stderr)
+    if os.environ.get("PMI_RANK", "0") == "0":  # every rank holds the frame; rank 0 shows it
+        print(frame.to_string(index=False), file=sys.stderr)
     return 0
 
 

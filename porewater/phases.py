@@ -29,6 +29,10 @@ def b_parameter(porosity: float, water_compressibility: float, skeleton_compress
 PACK_FRICTION_TOLERANCE = 2e-3  # brentq's tolerance on the compaction friction
 PACK_UNBALANCED_RATIO, PACK_SERVO_TOLERANCE = 1e-3, 2e-3  # compaction: jammed, not polished
 PACK_MIN_FRICTION = 0.01  # frictionless packings are floppy: the full dense one took > 200 000 steps
+# re-seating: the DEM defaults, fixed so that a packing does not depend on the scene's accuracy
+# knobs (the seat phase then equilibrates it to the scene's own criterion)
+PACK_SEAT_UNBALANCED_RATIO, PACK_SEAT_SERVO_TOLERANCE = 1e-4, 2e-4
+PACK_DAMPING = 0.7  # the default local damping, for the same reason
 
 
 class _PackingFound(Exception):
@@ -136,6 +140,7 @@ class Oedometer:
         def porosity_after(mu_c: float) -> float:
             self.restore("inserted")
             self._contacts(mu_c)
+            e.command(f"fix damping all damping/cundall {PACK_DAMPING} {PACK_DAMPING}")  # restores reset it
             if self.scene.load.gravity_m_s2 > 0:
                 e.command("variable gravity_m_s2 equal 0.0")  # no sedimentation while compacting
             seat = self.scene.load.seating_stress_pa
@@ -145,7 +150,7 @@ class Oedometer:
             # the compaction only has to jam: a looser criterion, the re-seating then verifies
             self._equilibrium_criterion(PACK_UNBALANCED_RATIO, PACK_SERVO_TOLERANCE)
             self.equilibrate(f"pack: compaction with friction {mu_c:.4f}")
-            self._equilibrium_criterion(self.scene.dem.unbalanced_ratio, self.scene.dem.servo_tolerance)
+            self._equilibrium_criterion(PACK_SEAT_UNBALANCED_RATIO, PACK_SEAT_SERVO_TOLERANCE)
             e.command(f"fix_modify walls vmax {1e-3 * r / self.dt:.6g}",
                       f"fix_modify walls servo all {seat}", "fix_modify walls fixed zlo")
             self._contacts(self.scene.contact.friction)
@@ -162,6 +167,7 @@ class Oedometer:
             self._bracket_compaction_friction(porosity_after)
         except _PackingFound as found:  # the engine holds the packing that met the target
             self.compaction_friction = found.friction
+        self._equilibrium_criterion(self.scene.dem.unbalanced_ratio, self.scene.dem.servo_tolerance)
 
     def _bracket_compaction_friction(self, porosity_after) -> None:
         p = self.scene.packing
@@ -290,6 +296,12 @@ class Oedometer:
         return float(axes[2] if self.scene.dissipation.pore_pressure_measure == "vertical" else axes.mean())
 
     # --- phases ---------------------------------------------------------------------
+    def packed_record(self, pack_s: float) -> Seated:
+        """The random packing as built (before the seat phase), for the cache."""
+        w = self.walls()
+        return Seated(list(w["position_m"]), list(w["stress_pa"]), self.porosity(w["position_m"]), 0, 0.0,
+                      pack_s, self.compaction_friction, len(self.packing_trials))
+
     def seat(self) -> Seated:
         """Servo the walls to the seating stress, dry, to equilibrium (the reference). The
         base (zlo) stays fixed: with gravity it carries the weight on top of the seating

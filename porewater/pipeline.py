@@ -25,24 +25,26 @@ class RunExistsError(RuntimeError):
     pass
 
 
-PACKING_PROTOCOL = 2  # raise when the packing generator changes: old cached packings are then not reused
+PACKING_PROTOCOL = 3  # raise when the packing generator changes: old cached packings are then not reused
+# the packing equilibrates to its own criterion (phases.PACK_*), so these knobs do not shape it
+_DEM_NOT_IN_PACKING = ("unbalanced_ratio", "servo_tolerance", "max_steps", "local_damping")
 
 
 def packing_cache(scene: Scene) -> Path | None:
-    """Where a random packing's seated state is kept, keyed by everything that shapes it."""
+    """Where a random packing (before the seat phase) is kept, keyed by everything that shapes it."""
     if scene.packing.kind != "random":
         return None
     key = json.dumps({"protocol": PACKING_PROTOCOL, "packing": scene.packing.model_dump(), "contact": scene.contact.model_dump(),
                       "seating_stress_pa": scene.load.seating_stress_pa, "gravity": scene.load.gravity_m_s2,
-                      "dem": scene.dem.model_dump()}, sort_keys=True)
+                      "dem": scene.dem.model_dump(exclude=set(_DEM_NOT_IN_PACKING))}, sort_keys=True)
     root = Path(os.environ.get("POREWATER_CACHE", Path(__file__).resolve().parent.parent / "runs" / ".packings"))
     return root / hashlib.sha1(key.encode()).hexdigest()[:16]
 
 
-def _copy_seated(src: Path, dst: Path) -> None:
-    """The seated checkpoint (restart and record), between a run's state and the cache."""
+def _copy_packed(src: Path, dst: Path) -> None:
+    """The packed checkpoint (restart and record), between a run's state and the cache."""
     dst.mkdir(parents=True, exist_ok=True)
-    for name in ("seated.restart", "seated.json"):
+    for name in ("packed.restart", "packed.json"):
         shutil.copyfile(src / name, dst / name)
 
 
@@ -151,24 +153,31 @@ def run_scene(scene: Scene, out: Path, resume: bool = False, force: bool = False
         seated = _load_record(state, "seated") if resume else None
         packing_s = 0.0  # spent packing in this process
         cache = packing_cache(scene)
-        if seated is None and cache is not None and (cache / "seated.restart").exists():
-            if oed.is_root:
-                _copy_seated(cache, state)
-            oed.restore("seated")  # LAMMPS reads a restart on rank 0 only: no race with the copy
-            seated = Seated(**_load_record(cache, "seated")["record"])
-            progress.phase(f"seat: cached packing {cache.name}, porosity {seated.porosity:.4f} "
-                           f"(built in {seated.pack_s:.1f} s)")
-        elif seated is None:
-            progress.log(f"pack: {scene.packing.kind}, {scene.n_particles} particles")
-            pack_s = oed.pack()
+        if seated is None:
+            packed = None
+            if cache is not None and (cache / "packed.restart").exists():
+                if oed.is_root:
+                    _copy_packed(cache, state)
+                packed = Seated(**_load_record(cache, "packed")["record"])
+                progress.log(f"pack: cached packing {cache.name}, porosity {packed.porosity:.4f} "
+                             f"(built in {packed.pack_s:.1f} s)")
+            else:
+                progress.log(f"pack: {scene.packing.kind}, {scene.n_particles} particles")
+                packing_s = oed.pack()
+                if cache is not None:  # a random packing: kept for every run that shares it
+                    packed = oed.packed_record(packing_s)
+                    oed.checkpoint("packed", asdict(packed))
+                    if oed.is_root:
+                        _copy_packed(state, cache)
+            if packed is not None:  # fresh and cached runs seat the same restored state
+                oed.restore("packed")  # LAMMPS reads a restart on rank 0 only: no race with the copy
             seated = oed.seat()
-            seated.pack_s = packing_s = pack_s
-            seated.compaction_friction, seated.packing_trials = oed.compaction_friction, len(oed.packing_trials)
+            if packed is not None:
+                seated.pack_s = packed.pack_s
+                seated.compaction_friction, seated.packing_trials = packed.compaction_friction, packed.packing_trials
             oed.checkpoint("seated", asdict(seated))
             progress.phase(f"seat: {seated.dem_steps} steps, porosity {seated.porosity:.4f}, "
-                           f"packing {pack_s:.1f} s + seating {seated.wall_s:.1f} s")
-            if cache is not None and oed.is_root:
-                _copy_seated(state, cache)
+                           f"packing {packing_s:.1f} s + seating {seated.wall_s:.1f} s")
         else:
             seated = Seated(**seated["record"])
             progress.phase("seat: resumed from its checkpoint")

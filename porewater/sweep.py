@@ -17,8 +17,8 @@ from .scene import Scene, load_scene, parse_override
 # one alternative per knob around the defaults (the defaults are the first run)
 DEFAULT_GRID = {
     "dem.timestep_safety": [0.3],
-    "dem.unbalanced_ratio": [1e-3, 1e-4, 3e-5],
-    "dem.local_damping": [0.5],
+    "dem.unbalanced_ratio": [1e-3, 3e-4, 1e-4, 3e-5],
+    "dem.local_damping": [0.5, 0.7],  # the one equal to the scene's is skipped
     "dem.density_scaling": [True],
     "dissipation.solver": ["bisection"],
     "resolution": [2],  # particle rows (lattice) times this; times scaled with the height squared
@@ -28,12 +28,14 @@ COLUMNS = ["wall_s", "dem_steps", "n_particles", "layers", "settlement_rms_error
 
 
 def _resolution(scene: Scene, factor: int) -> list[str]:
-    """factor times the particle rows on the same base; T_v = c_v t / H^2 kept."""
-    times = [t * factor**2 for t in scene.dissipation.times_s]
+    """factor times the particle rows on the same base; T_v = c_v t / H^2 kept, and the step
+    budget too (a taller column takes longer to compact and to equilibrate)."""
+    common = [f"dissipation.times_s={[t * factor**2 for t in scene.dissipation.times_s]}",
+              f"dem.max_steps={scene.dem.max_steps * factor**2}"]
     if scene.packing.kind == "random":
-        return [f"packing.n_particles={scene.packing.n_particles * factor}", f"dissipation.times_s={times}"]
+        return [f"packing.n_particles={scene.packing.n_particles * factor}", *common]
     nx, ny, nz = scene.packing.lattice
-    return [f"packing.lattice=[{nx},{ny},{nz * factor}]", f"dissipation.times_s={times}"]
+    return [f"packing.lattice=[{nx},{ny},{nz * factor}]", *common]
 
 
 def _current(scene: Scene, dotted: str):
@@ -59,10 +61,10 @@ def points(scene_name: str, overrides: list[str], grid: dict) -> list[tuple[str,
 
 def _share_packing(base: Scene, scene: Scene) -> None:
     """A knob point of a random-packing scene starts from the default point's packing (its
-    cache key holds the DEM knobs too): the sweep then measures the knob on the phases that
+    cache key holds the DEM knobs that shape a packing, e.g. the time step): the sweep then measures the knob on the phases that
     follow, not on a new packing. Every rank copies to its own folder and renames it."""
     src, dst = packing_cache(base), packing_cache(scene)
-    if src is None or src == dst or dst.exists() or not (src / "seated.restart").exists():
+    if src is None or src == dst or dst.exists() or not (src / "packed.restart").exists():
         return
     tmp = dst.with_name(f"{dst.name}.tmp{os.getpid()}")
     shutil.copytree(src, tmp)
@@ -79,7 +81,7 @@ def pareto(frame: pd.DataFrame) -> pd.Series:
         dominated = ((frame["wall_s"] <= p["wall_s"]) & (frame["settlement_rms_error"] <= p["settlement_rms_error"])
                      & ((frame["wall_s"] < p["wall_s"]) | (frame["settlement_rms_error"] < p["settlement_rms_error"])))
         on.append(not dominated.any())
-    return pd.Series(on, index=frame.index)
+    return pd.Series(on, index=frame.index, dtype=bool)
 
 
 def run_sweep(scene_name: str, out: Path, overrides: list[str], grid: dict | None = None, force: bool = False):
@@ -118,7 +120,8 @@ def run_sweep(scene_name: str, out: Path, overrides: list[str], grid: dict | Non
     frame = pd.DataFrame(rows)
     ok = frame["wall_s"].notna()
     frame["pareto"] = False
-    frame.loc[ok, "pareto"] = pareto(frame[ok])
+    if ok.any():  # off rank 0 run_scene returns no summary, so no point has figures there
+        frame.loc[ok, "pareto"] = pareto(frame[ok])
     if os.environ.get("PMI_RANK", "0") == "0":
         write_csv(out / "sweep.csv", frame)
         if ok.any():

@@ -26,8 +26,8 @@ def _run(out, cache, *extra):
 
 
 @pytest.fixture(scope="module")
-def cache(tmp_path_factory):
-    return tmp_path_factory.mktemp("packings")
+def cache(packing_cache_dir):
+    return packing_cache_dir
 
 
 @pytest.fixture(scope="module", params=SEEDS)
@@ -106,10 +106,25 @@ def test_settlement_against_terzaghi(run):
 
 
 def test_cached_packing_repeats_the_run_exactly(run, cache, tmp_path):
-    """The second run starts from the cached seated state and gives the same numbers."""
+    """The second run starts from the cached packing and gives the same numbers."""
     if run["seed"] != SEEDS[0]:
         pytest.skip("one seed is enough")
     r = _run(tmp_path, cache, "--set", f"packing.seed={run['seed']}")
     assert "cached packing" in r.stderr
     again = pd.read_csv(tmp_path / "stages.csv")
     np.testing.assert_array_equal(again["settlement_m"], run["stages"]["settlement_m"])
+
+
+def test_accuracy_knobs_reuse_the_packing(run, cache, tmp_path):
+    """The equilibrium criterion does not shape the packing (it has its own), so a run with
+    another one reuses the cached packing and seats it to its own criterion."""
+    if run["seed"] != SEEDS[0]:
+        pytest.skip("one seed is enough")
+    r = _run(tmp_path, cache, "--set", f"packing.seed={run['seed']}", "--set", "dem.servo_tolerance=5e-5",
+             "--set", "dissipation.times_s=[3000]")
+    assert "cached packing" in r.stderr
+    seated = json.loads((tmp_path / "state" / "seated.json").read_text())["record"]
+    assert seated["pack_s"] == run["seated"]["pack_s"]  # the same packing, built once
+    stress = np.delete(np.asarray(seated["stress_pa"]), 4)
+    np.testing.assert_allclose(stress, 1e4, rtol=5e-5)  # seated to the tighter servo tolerance
+    assert abs(seated["porosity"] - run["seated"]["porosity"]) < 1e-3

@@ -1,6 +1,7 @@
 """1 and 2 MPI ranks give the same forces and layer sums; K_w written from numpy reaches
 the forces on the next run, ghost atoms included."""
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -84,3 +85,40 @@ def test_force_over_a_finished_run_on_two_ranks(tmp_path):
     again = subprocess.run(cmd + ["--resume", "--force"], capture_output=True, text=True, timeout=300)
     assert again.returncode == 0, again.stderr
     assert "seat:" in again.stderr and "resumed" not in again.stderr
+
+
+def test_mini_dense_on_two_ranks_agrees_with_serial_to_the_solver_tolerance(tmp_path, packing_cache_dir):
+    """mini_dense on 1 and 2 ranks from the same cached packing. The two float paths (ghost
+    forces summed in another order) stop the equilibria apart by up to the criterion (1e-4), and
+    on a frictional random packing the layer solver then takes other paths within its Eq 38
+    tolerance (0.5 %): the documented limit is 1 % of s_f, not the lattice's 1e-6 (README)."""
+    env = dict(os.environ, POREWATER_CACHE=str(packing_cache_dir))
+    outs = []
+    for ranks in (1, 2):
+        out = tmp_path / f"np{ranks}"
+        r = subprocess.run([str(MPIRUN), "-np", str(ranks), sys.executable, str(HERE.parent / "run.py"), "mini_dense",
+                            "--out", str(out), "--set", "packing.seed=2"],
+                           capture_output=True, text=True, timeout=600, env=env)
+        assert r.returncode == 0, r.stderr
+        outs.append(out)
+    assert "cached packing" in r.stderr  # the 2-rank run seats the serial run's packing
+    cal = [json.loads((o / "calibration.json").read_text()) for o in outs]
+    assert cal[1]["porosity"] == pytest.approx(cal[0]["porosity"], rel=1e-9)
+    assert cal[1]["m_v_m2_n"] == pytest.approx(cal[0]["m_v_m2_n"], rel=1e-4)
+    assert cal[1]["b_value"] == pytest.approx(cal[0]["b_value"], rel=1e-6)
+    serial, parallel = (pd.read_csv(o / "stages.csv") for o in outs)
+    assert list(serial["time_s"]) == list(parallel["time_s"])
+    s_f = cal[0]["m_v_m2_n"] * cal[0]["u_initial_pa"] * cal[0]["height_m"]  # Eq 42
+    assert np.abs(parallel["settlement_m"] - serial["settlement_m"]).max() <= 0.01 * s_f
+
+
+def test_sweep_on_two_ranks(tmp_path):
+    """Off rank 0 a point returns no summary: the sweep must still end cleanly on every rank
+    (it used to fail there on an empty Pareto set), and rank 0 writes the one sweep.csv."""
+    r = subprocess.run([str(MPIRUN), "-np", "2", sys.executable, str(HERE.parent / "run.py"), "sweep", "mini_loose",
+                        "--out", str(tmp_path), "--grid", "dissipation.solver=bisection",
+                        "--set", "dissipation.times_s=[200,3000]"], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    frame = pd.read_csv(tmp_path / "sweep.csv")
+    assert frame["point"].tolist() == ["default", "dissipation.solver=bisection"]
+    assert frame["wall_s"].notna().all() and frame["pareto"].any()

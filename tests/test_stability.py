@@ -65,3 +65,37 @@ def test_gravity_changes_only_its_own_share(tmp_path):
     assert np.allclose(s_g, s_0, rtol=5e-3)
     lammps_log = (tmp_path / "nog" / "lammps.log").read_text()
     assert "fix             gravity" not in lammps_log and "addforce" not in lammps_log  # no gravity fix at all
+
+
+def test_water_stiffness_jump_by_1e3_ends_on_the_closed_form():
+    """K_w up by 1e3 and back down between two runs, under the servoed 1D load: each run ends
+    with the top wall within the servo tolerance and the column at the spring-chain closed form
+    of its K_w (the water springs are elastic from activation, so the state has no memory)."""
+    from porewater.engine import critical_timestep
+    from postproc.chain import Chain
+    from small import K_BALL, K_WALL, MASS, RADIUS, set_by_id, system
+
+    d, rows, tol = 2 * RADIUS, 4, 1e-6
+    grid = np.stack(np.meshgrid(np.arange(2), np.arange(2), np.arange(rows), indexing="ij"), -1).reshape(-1, 3)
+    walls = (0.0, 2 * d, 0.0, 2 * d, 0.0, rows * d)
+    e = system((grid + 0.5) * d, walls=walls, box=0.03, friction=0.0)
+    e.fragment("integrate", damping=0.7)
+    e.fragment("equilibrium_criterion", unbalanced_ratio=1e-7, servo_tolerance=tol)
+    e.fragment("equilibrium", check_every=25)
+    seat, increment = 1e4, 1e5
+    e.command("fix_modify walls fixed all", f"fix_modify walls servo zhi {seat}", f"fix_modify walls servo_tolerance {tol}")
+    e.run_to_equilibrium("seat", 200000)
+    e.command("activate_water", f"fix_modify walls servo zhi {seat + increment}")
+    chain = Chain(rows, RADIUS, K_BALL, K_WALL, seat * d**2)
+    k_bw = K_BALL * K_WALL / (K_BALL + K_WALL)
+    for k_w in (10 * K_BALL, 1e4 * K_BALL, 10 * K_BALL):  # up by 1e3, then down by 1e3
+        set_by_id(e, "d_kw", np.full(len(grid), k_w))
+        dt = 0.6 * critical_timestep(MASS, 0.5 * K_BALL + 0.5 * k_w, k_bw + k_w, 0.5 * K_BALL)
+        e.command(f"timestep {dt}")
+        e.run_to_equilibrium(f"K_w = {k_w:.3g}", 400000)
+        w = e.walls()
+        assert abs(w["stress_pa"][5] / (seat + increment) - 1) <= tol  # no overshoot left at equilibrium
+        height = w["position_m"][5] - w["position_m"][4]
+        expected = chain.state(np.full(rows, k_w), increment * d**2)["height_m"]
+        compression = rows * d - expected
+        assert height == pytest.approx(expected, abs=1e-4 * compression)
