@@ -65,4 +65,9 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    status = main()
+    if status == 0:
+        from porewater.engine import finalize_mpi
+
+        finalize_mpi()
+    sys.exit(status)

@@ -47,6 +47,17 @@ def preload_mpi() -> None:
     raise EngineError("libmpi.so.12 not found in the virtual environment: install the mpich wheel")
 
 
+_LAMMPS_LIB = None  # the library handle, for finalize_mpi
+
+
+def finalize_mpi() -> None:
+    """MPI_Finalize on every rank at a clean exit. A rank that exits without it can make
+    mpirun (hydra) kill the ranks still shutting down (exit status 9 after a finished run).
+    Not called after an error: hydra then takes the other ranks down, as it should."""
+    if _LAMMPS_LIB is not None:
+        _LAMMPS_LIB.lammps_mpi_finalize()
+
+
 def render(name: str, **params) -> list[str]:
     """A deck fragment decks/templates/NAME.lmp with {param} fields filled."""
     text = (TEMPLATES / f"{name}.lmp").read_text()
@@ -65,6 +76,8 @@ class Engine:
 
         args = ["-log", str(log_file) if log_file else "none", "-screen", "none", "-nocite"]
         self.lmp = lammps(cmdargs=args)
+        global _LAMMPS_LIB
+        _LAMMPS_LIB = self.lmp.lib
         self.rank = self.lmp.extract_setting("world_rank")
         self.nprocs = self.lmp.extract_setting("world_size")
         self.phase = "start"

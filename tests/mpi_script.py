@@ -11,6 +11,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from reference import jittered_packing, water_forces_and_stress  # noqa: E402
 from small import K_BALL, K_WALL, RADIUS, system  # noqa: E402
+from porewater.engine import finalize_mpi  # noqa: E402
 
 N_SIDE = 5
 span = N_SIDE * 2 * RADIUS * 0.995
@@ -47,3 +48,4 @@ if e.rank == 0:
         "ranks": e.nprocs, "nlocal_rank0": local_atoms, "nghost_rank0": ghost_atoms, "forces": forces.tolist(), "water_forces": (forces - solid).tolist(),
         "ref_water_forces": ref_force.tolist(), "layer_sums": layer_sums.tolist(), "ref_layers": ref_layers}))
 e.close()
+finalize_mpi()

@@ -67,7 +67,7 @@ def test_whole_run_on_two_ranks_equals_serial(tmp_path):
         out = tmp_path / f"np{ranks}"
         r = subprocess.run([str(MPIRUN), "-np", str(ranks), sys.executable, str(run_py), "mini_loose",
                             "--out", str(out), *CONVERGED], capture_output=True, text=True, timeout=600)
-        assert r.returncode == 0, r.stderr
+        assert r.returncode == 0, r.stderr + r.stdout  # stdout: mpirun's own messages
         frames.append(pd.read_csv(out / "stages.csv"))
     serial, parallel = frames
     assert list(serial["stage"]) == list(parallel["stage"])
@@ -81,9 +81,9 @@ def test_force_over_a_finished_run_on_two_ranks(tmp_path):
     cmd = [str(MPIRUN), "-np", "2", sys.executable, str(HERE.parent / "run.py"), "mini_loose",
            "--out", str(tmp_path), "--set", "dissipation.times_s=[200,3000]"]
     first = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
-    assert first.returncode == 0, first.stderr
+    assert first.returncode == 0, first.stderr + first.stdout
     again = subprocess.run(cmd + ["--resume", "--force"], capture_output=True, text=True, timeout=300)
-    assert again.returncode == 0, again.stderr
+    assert again.returncode == 0, again.stderr + again.stdout
     assert "seat:" in again.stderr and "resumed" not in again.stderr
 
 
@@ -99,7 +99,7 @@ def test_mini_dense_on_two_ranks_agrees_with_serial_to_the_solver_tolerance(tmp_
         r = subprocess.run([str(MPIRUN), "-np", str(ranks), sys.executable, str(HERE.parent / "run.py"), "mini_dense",
                             "--out", str(out), "--set", "packing.seed=2"],
                            capture_output=True, text=True, timeout=600, env=env)
-        assert r.returncode == 0, r.stderr
+        assert r.returncode == 0, r.stderr + r.stdout  # stdout: mpirun's own messages
         outs.append(out)
     assert "cached packing" in r.stderr  # the 2-rank run seats the serial run's packing
     cal = [json.loads((o / "calibration.json").read_text()) for o in outs]
@@ -118,7 +118,7 @@ def test_sweep_on_two_ranks(tmp_path):
     r = subprocess.run([str(MPIRUN), "-np", "2", sys.executable, str(HERE.parent / "run.py"), "sweep", "mini_loose",
                         "--out", str(tmp_path), "--grid", "dissipation.solver=bisection",
                         "--set", "dissipation.times_s=[200,3000]"], capture_output=True, text=True, timeout=600)
-    assert r.returncode == 0, r.stderr
+    assert r.returncode == 0, r.stderr + r.stdout  # stdout: mpirun's own messages
     frame = pd.read_csv(tmp_path / "sweep.csv")
     assert frame["point"].tolist() == ["default", "dissipation.solver=bisection"]
     assert frame["wall_s"].notna().all() and frame["pareto"].any()
