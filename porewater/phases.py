@@ -159,11 +159,15 @@ class Oedometer:
             self.equilibrate(f"pack: re-seating after friction {mu_c:.4f}")
             n = self.porosity(self.walls()["position_m"])
             trials.append((mu_c, n))
+            if p.porosity_target is None:  # a given compaction friction: one compaction
+                raise _PackingFound(mu_c)
             if abs(n - p.porosity_target) <= p.porosity_tolerance:
                 raise _PackingFound(mu_c)
             return n - p.porosity_target
 
         try:
+            if p.compaction_friction is not None:  # at most contact.friction (scene validation)
+                porosity_after(p.compaction_friction)
             self._bracket_compaction_friction(porosity_after)
         except _PackingFound as found:  # the engine holds the packing that met the target
             self.compaction_friction = found.friction

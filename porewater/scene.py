@@ -37,14 +37,20 @@ class LatticePacking(_Section):
         return self.lattice[2]
 
 
+NOMINAL_POROSITY = 0.42  # a compacted packing of equal spheres: geometry checks only
+
+
 class RandomPacking(_Section):
-    """Irregular packing (Table 3): random insertion, 1D compaction by the top wall with the
-    reduced friction (brentq) that meets porosity_target +/- porosity_tolerance after seating
-    with the scene's friction; cached by its parameters (runs/.packings or $POREWATER_CACHE)."""
+    """Irregular packing (Table 3): random insertion, 1D compaction by the top wall with a
+    reduced friction, and seating with the scene's friction; cached by its parameters
+    (runs/.packings or $POREWATER_CACHE). Give one of porosity_target (brentq finds the
+    compaction friction that meets it +/- porosity_tolerance) or compaction_friction (one
+    compaction: the same protocol, hence the same core density, at any sample size)."""
     kind: Literal["random"]
     n_particles: Annotated[int, Field(ge=8)]
-    porosity_target: Annotated[float, Field(ge=0.30, le=0.55)]  # random packings of spheres
+    porosity_target: Annotated[float, Field(ge=0.30, le=0.55)] | None = None  # random packings of spheres
     porosity_tolerance: Annotated[float, Field(gt=0.0, le=0.02)] = 0.002
+    compaction_friction: Annotated[float, Field(ge=0.01, le=1.0)] | None = None
     seed: Annotated[int, Field(ge=1)] = 1
     base_m: tuple[Positive, Positive]  # oedometer length and width
     radius_m: Positive
@@ -54,7 +60,8 @@ class RandomPacking(_Section):
     @property
     def height_estimate_m(self) -> float:
         solids = self.n_particles * 4.0 / 3.0 * 3.141592653589793 * self.radius_m**3
-        return solids / (1.0 - self.porosity_target) / (self.base_m[0] * self.base_m[1])
+        porosity = NOMINAL_POROSITY if self.porosity_target is None else self.porosity_target
+        return solids / (1.0 - porosity) / (self.base_m[0] * self.base_m[1])
 
     @property
     def rows(self) -> int:
@@ -63,10 +70,12 @@ class RandomPacking(_Section):
 
     @model_validator(mode="after")
     def _fits(self):
+        if (self.porosity_target is None) == (self.compaction_friction is None):
+            raise ValueError("give exactly one of porosity_target and compaction_friction")
         if min(self.base_m) < 4 * self.radius_m:
             raise ValueError(f"base_m {self.base_m} is narrower than two particle diameters")
         if self.height_estimate_m < 4 * self.radius_m:
-            raise ValueError(f"{self.n_particles} particles at porosity {self.porosity_target} make a sample "
+            raise ValueError(f"{self.n_particles} particles make a sample "
                              f"{self.height_estimate_m * 1e3:.2f} mm high, under two diameters")
         return self
 
@@ -158,6 +167,10 @@ class Scene(_Section):
         rows = self.packing.rows
         if self.dissipation.layers > rows:
             raise ValueError(f"dissipation.layers = {self.dissipation.layers} exceeds the {rows} particle rows")
+        mu_c = getattr(self.packing, "compaction_friction", None)
+        if mu_c is not None and mu_c > self.contact.friction:
+            raise ValueError(f"packing.compaction_friction = {mu_c} is above contact.friction = "
+                             f"{self.contact.friction}: the compaction friction reduces the scene's")
         return self
 
     @property

@@ -38,6 +38,22 @@ def _resolution(scene: Scene, factor: int) -> list[str]:
     return [f"packing.lattice=[{nx},{ny},{nz * factor}]", *common]
 
 
+def same_compaction(scene: Scene, compaction_friction: float | None) -> Scene:
+    """A random packing's resolution point compacts with the default's friction instead of
+    aiming at its porosity: at the same porosity a taller column needs a looser core (its
+    end layers weigh less), and such a core collapses under the water (README)."""
+    if scene.packing.kind != "random" or compaction_friction is None:
+        return scene
+    data = scene.model_dump()
+    data["packing"].update(porosity_target=None, compaction_friction=compaction_friction)
+    return Scene(**data)
+
+
+def _compaction_friction(point_dir: Path) -> float | None:
+    seated = point_dir / "state" / "seated.json"
+    return json.loads(seated.read_text())["record"].get("compaction_friction") if seated.exists() else None
+
+
 def _current(scene: Scene, dotted: str):
     section, key = dotted.split(".")
     return getattr(getattr(scene, section), key)
@@ -89,9 +105,12 @@ def run_sweep(scene_name: str, out: Path, overrides: list[str], grid: dict | Non
 
     out = Path(out)
     rows = []
+    default_friction = None  # the default point's compaction friction (random packings)
     for label, knobs, extra in points(scene_name, overrides, DEFAULT_GRID if grid is None else grid):
         scene = load_scene(scene_name, overrides + extra)
-        if "resolution" not in knobs:
+        if "resolution" in knobs:
+            scene = same_compaction(scene, default_friction)
+        else:
             _share_packing(load_scene(scene_name, overrides), scene)
         point_dir = out / label.replace("/", "_").replace("=", "_").replace(" ", "_")
         done = point_dir / "summary.json"
@@ -107,6 +126,8 @@ def run_sweep(scene_name: str, out: Path, overrides: list[str], grid: dict | Non
             except EngineError as err:  # a point that blows up is a result: record it, go on
                 print(f"sweep: point {label} failed: {err}", file=sys.stderr)
                 summary = {"failed": str(err)}
+        if label == "default":
+            default_friction = _compaction_friction(point_dir)
         row = {"point": label, **{c: summary.get({"wall_s": "wall_s_total", "dem_steps": "dem_steps_total"}.get(c, c))
                                   for c in COLUMNS}}
         if row["wall_s"] is not None:  # the knobs' cost, not the one-off packing

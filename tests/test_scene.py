@@ -53,6 +53,8 @@ def test_bad_values_name_the_key(override, words):
     ("mini_dense", "packing.porosity_tolerance=0", ["packing.porosity_tolerance"]),
     ("mini_dense", "packing.base_m=[0.004,0.02]", ["base_m", "narrower than two particle diameters"]),
     ("mini_dense", "packing.n_particles=8", ["under two diameters"]),
+    ("mini_dense", "packing.compaction_friction=0.05", ["exactly one of porosity_target and compaction_friction"]),
+    ("mini_dense", "packing.compaction_friction=0.001", ["packing.compaction_friction"]),
     ("mini_dense", "packing.lattice=[5,5,5]", ["packing.lattice", "unknown key"]),
     ("mini_dense", "dissipation.layers=7", ["layers", "exceeds"]),  # 6 rows fit in its height
     ("loose", "load.seating_stress_pa=-1", ["load.seating_stress_pa"]),
@@ -113,3 +115,20 @@ def test_fixed_timestep_above_the_stable_limit_is_an_error(tmp_path):
                         "--set", "dem.timestep_s=1e-4"], capture_output=True, text=True, timeout=300)
     assert r.returncode == 2
     assert "dem.timestep_s = 0.0001 s is above the stable limit" in r.stderr
+
+
+def test_compaction_friction_instead_of_a_porosity_target(tmp_path):
+    """A random packing gives its compaction friction or its porosity target, never neither,
+    and the compaction friction can only reduce the scene's."""
+    text = (DECKS / "mini_dense.toml").read_text()
+    assert "porosity_target = 0.45" in text
+    scene_file = tmp_path / "fixed_mu.toml"
+    scene_file.write_text(text.replace("porosity_target = 0.45", "compaction_friction = 0.03"))
+    scene = load_scene(str(scene_file))
+    assert scene.packing.porosity_target is None and scene.packing.compaction_friction == 0.03
+    scene_file.write_text(text.replace("porosity_target = 0.45", ""))
+    with pytest.raises(SceneError, match="exactly one of porosity_target and compaction_friction"):
+        load_scene(str(scene_file))
+    scene_file.write_text(text.replace("porosity_target = 0.45", "compaction_friction = 0.8"))
+    with pytest.raises(SceneError, match=r"packing.compaction_friction = 0.8 is above contact.friction = 0.5"):
+        load_scene(str(scene_file))

@@ -44,3 +44,20 @@ def test_a_failing_point_is_recorded_and_the_sweep_goes_on(tmp_path):
     assert frame["failed"][0] == "" and "above the stable limit" in frame["failed"][1]
     assert frame["pareto"].tolist() == [True, False]
     assert "point dem.timestep_s=0.0001 failed" in r.stderr
+
+
+def test_random_resolution_point_keeps_the_compaction_friction():
+    """Twice the rows of a random packing: twice the spheres on the same base, times and step
+    budget x 4, and the default packing's compaction friction instead of its porosity target."""
+    from porewater.scene import load_scene
+    from porewater.sweep import _resolution, same_compaction
+
+    base = load_scene("mini_dense")
+    scene = same_compaction(load_scene("mini_dense", _resolution(base, 2)), 0.027)
+    assert scene.packing.n_particles == 2 * base.packing.n_particles
+    assert scene.packing.base_m == base.packing.base_m
+    assert scene.dissipation.times_s == [4 * t for t in base.dissipation.times_s]
+    assert scene.dem.max_steps == 4 * base.dem.max_steps
+    assert scene.packing.porosity_target is None and scene.packing.compaction_friction == 0.027
+    lattice = load_scene("mini_loose", _resolution(load_scene("mini_loose"), 2))
+    assert same_compaction(lattice, 0.027) == lattice and lattice.packing.lattice[2] == 10
