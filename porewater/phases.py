@@ -123,7 +123,8 @@ class Oedometer:
         """Irregular packing (Table 3): random insertion at a loose porosity, then, without
         gravity, 1D compaction by the top wall to the seating stress with a reduced friction mu_c, and
         re-seating with the scene's friction. The final porosity grows with mu_c: brentq
-        finds the mu_c that gives the target (every trial from the same inserted state)."""
+        finds the mu_c that gives the target (every trial from the same inserted state), or
+        packing.compaction_friction gives mu_c."""
         e, p = self.engine, self.scene.packing
         r = self.radius
         e.fragment("random_insert", xlo=walls[0] + r, xhi=walls[1] - r, ylo=walls[2] + r, yhi=walls[3] - r,
@@ -159,9 +160,8 @@ class Oedometer:
             self.equilibrate(f"pack: re-seating after friction {mu_c:.4f}")
             n = self.porosity(self.walls()["position_m"])
             trials.append((mu_c, n))
-            if p.porosity_target is None:  # a given compaction friction: one compaction
-                raise _PackingFound(mu_c)
-            if abs(n - p.porosity_target) <= p.porosity_tolerance:
+            # a given compaction friction compacts once; a target is met within its tolerance
+            if p.porosity_target is None or abs(n - p.porosity_target) <= p.porosity_tolerance:
                 raise _PackingFound(mu_c)
             return n - p.porosity_target
 

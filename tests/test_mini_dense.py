@@ -128,3 +128,22 @@ def test_accuracy_knobs_reuse_the_packing(run, cache, tmp_path):
     stress = np.delete(np.asarray(seated["stress_pa"]), 4)
     np.testing.assert_allclose(stress, 1e4, rtol=5e-5)  # seated to the tighter servo tolerance
     assert abs(seated["porosity"] - run["seated"]["porosity"]) < 1e-3
+
+
+def test_compaction_friction_reproduces_the_packing(run, cache, tmp_path):
+    """The friction brentq found, given as packing.compaction_friction, compacts once from the
+    same inserted state: the same packing (the sweep's resolution points rely on it)."""
+    if run["seed"] != SEEDS[0]:
+        pytest.skip("one seed is enough")
+    mu_c = run["seated"]["compaction_friction"]
+    text = (DECKS / "mini_dense.toml").read_text()
+    assert "porosity_target = 0.45" in text
+    scene_file = tmp_path / "fixed_mu.toml"
+    scene_file.write_text(text.replace("porosity_target = 0.45", f"compaction_friction = {mu_c!r}"))
+    r = subprocess.run([sys.executable, str(ROOT / "run.py"), str(scene_file), "--out", str(tmp_path / "out"),
+                        "--set", f"packing.seed={run['seed']}", "--set", "dissipation.times_s=[3000]"],
+                       capture_output=True, text=True, timeout=900, env=dict(os.environ, POREWATER_CACHE=str(cache)))
+    assert r.returncode == 0, r.stderr
+    seated = json.loads((tmp_path / "out" / "state" / "seated.json").read_text())["record"]
+    assert seated["packing_trials"] == 1 and seated["compaction_friction"] == mu_c
+    assert seated["porosity"] == pytest.approx(run["seated"]["porosity"], abs=1e-12)
