@@ -89,7 +89,7 @@ def test_force_over_a_finished_run_on_two_ranks(tmp_path):
 
 def test_mini_dense_on_two_ranks_agrees_with_serial_to_the_solver_tolerance(tmp_path, packing_cache_dir):
     """mini_dense on 1 and 2 ranks from the same cached packing. The two float paths (ghost
-    forces summed in another order) stop the equilibria apart by up to the criterion (1e-4), and
+    forces summed in another order) stop the equilibria apart by up to the scene's criterion, and
     on a frictional random packing the layer solver then takes other paths within its Eq 38
     tolerance (0.5 %): the documented limit is 1 % of s_f, not the lattice's 1e-6 (README)."""
     env = dict(os.environ, POREWATER_CACHE=str(packing_cache_dir))
