@@ -176,7 +176,9 @@ def run_scene(scene: Scene, out: Path, resume: bool = False, force: bool = False
                 seated.pack_s = packed.pack_s
                 seated.compaction_friction, seated.packing_trials = packed.compaction_friction, packed.packing_trials
             oed.checkpoint("seated", asdict(seated))
-            progress.phase(f"seat: {seated.dem_steps} steps, porosity {seated.porosity:.4f}, "
+            # a loose random packing (compaction friction above about 0.05) can collapse under the water (README)
+            friction = "" if seated.compaction_friction is None else f", compaction friction {seated.compaction_friction:.3f}"
+            progress.phase(f"seat: {seated.dem_steps} steps, porosity {seated.porosity:.4f}{friction}, "
                            f"packing {packing_s:.1f} s + seating {seated.wall_s:.1f} s")
         else:
             seated = Seated(**seated["record"])
