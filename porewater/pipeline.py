@@ -28,6 +28,8 @@ class RunExistsError(RuntimeError):
 PACKING_PROTOCOL = 3  # raise when the packing generator changes: old cached packings are then not reused
 # the packing equilibrates to its own criterion (phases.PACK_*), so these knobs do not shape it
 _DEM_NOT_IN_PACKING = ("unbalanced_ratio", "servo_tolerance", "max_steps", "local_damping")
+# measured on 600 spheres: 0.052 kept its skeleton, 0.08 began to slide, 0.112 collapsed (README)
+LOOSE_COMPACTION_FRICTION = 0.06
 
 
 def packing_cache(scene: Scene) -> Path | None:
@@ -176,10 +178,13 @@ def run_scene(scene: Scene, out: Path, resume: bool = False, force: bool = False
                 seated.pack_s = packed.pack_s
                 seated.compaction_friction, seated.packing_trials = packed.compaction_friction, packed.packing_trials
             oed.checkpoint("seated", asdict(seated))
-            # a loose random packing (compaction friction above about 0.05) can collapse under the water (README)
             friction = "" if seated.compaction_friction is None else f", compaction friction {seated.compaction_friction:.3f}"
             progress.phase(f"seat: {seated.dem_steps} steps, porosity {seated.porosity:.4f}{friction}, "
                            f"packing {packing_s:.1f} s + seating {seated.wall_s:.1f} s")
+            if (seated.compaction_friction or 0.0) > LOOSE_COMPACTION_FRICTION:
+                progress.log(f"warning: compaction friction {seated.compaction_friction:.3f} > "
+                             f"{LOOSE_COMPACTION_FRICTION}: a loose packing; such packings collapsed by sliding "
+                             "under the water (README, 'Resolution'): lower packing.porosity_target")
         else:
             seated = Seated(**seated["record"])
             progress.phase("seat: resumed from its checkpoint")

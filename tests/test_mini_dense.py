@@ -147,3 +147,19 @@ def test_compaction_friction_reproduces_the_packing(run, cache, tmp_path):
     seated = json.loads((tmp_path / "out" / "state" / "seated.json").read_text())["record"]
     assert seated["packing_trials"] == 1 and seated["compaction_friction"] == mu_c
     assert seated["porosity"] == pytest.approx(run["seated"]["porosity"], abs=1e-12)
+
+
+def test_a_loose_packing_is_flagged(cache, tmp_path):
+    """Compaction friction 0.08 (above the measured onset of collapse) warns; the default does not."""
+    text = (DECKS / "mini_dense.toml").read_text()
+    scene_file = tmp_path / "loose_mu.toml"
+    scene_file.write_text(text.replace("porosity_target = 0.45", "compaction_friction = 0.08"))
+    r = subprocess.run([sys.executable, str(ROOT / "run.py"), str(scene_file), "--out", str(tmp_path / "out"),
+                        "--set", "dissipation.times_s=[3000]"],
+                       capture_output=True, text=True, timeout=900, env=dict(os.environ, POREWATER_CACHE=str(cache)))
+    assert r.returncode == 0, r.stderr
+    assert "warning: compaction friction 0.080 > 0.06: a loose packing" in r.stderr
+
+
+def test_the_default_packing_is_not_flagged(run):
+    assert "warning: compaction friction" not in run["stderr"]
