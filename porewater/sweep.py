@@ -11,7 +11,7 @@ from pathlib import Path
 import pandas as pd
 
 from .engine import EngineError
-from .pipeline import RunExistsError, _same_scene, packing_cache, run_scene
+from .pipeline import RunExistsError, _load_record, _same_scene, packing_cache, run_scene
 from .scene import Scene, load_scene, parse_override
 
 # one alternative per knob around the defaults (the defaults are the first run)
@@ -50,8 +50,8 @@ def same_compaction(scene: Scene, compaction_friction: float | None) -> Scene:
 
 
 def _compaction_friction(point_dir: Path) -> float | None:
-    seated = point_dir / "state" / "seated.json"
-    return json.loads(seated.read_text())["record"].get("compaction_friction") if seated.exists() else None
+    seated = _load_record(point_dir / "state", "seated")
+    return None if seated is None else seated["record"].get("compaction_friction")
 
 
 def _current(scene: Scene, dotted: str):

@@ -17,9 +17,9 @@ ROOT = DECKS.parent
 SEEDS = (1, 2)
 
 
-def _run(out, cache, *extra):
+def _run(out, cache, *extra, scene="mini_dense"):
     env = dict(os.environ, POREWATER_CACHE=str(cache))
-    r = subprocess.run([sys.executable, str(ROOT / "run.py"), "mini_dense", "--out", str(out), *extra],
+    r = subprocess.run([sys.executable, str(ROOT / "run.py"), str(scene), "--out", str(out), *extra],
                        capture_output=True, text=True, timeout=900, env=env)
     assert r.returncode == 0, r.stderr
     return r
@@ -130,20 +130,23 @@ def test_accuracy_knobs_reuse_the_packing(run, cache, tmp_path):
     assert abs(seated["porosity"] - run["seated"]["porosity"]) < 1e-3
 
 
+def _with_compaction_friction(tmp_path, mu_c: float):
+    """mini_dense with packing.compaction_friction in place of its porosity target."""
+    text = (DECKS / "mini_dense.toml").read_text()
+    assert "porosity_target = 0.45" in text
+    scene_file = tmp_path / "fixed_mu.toml"
+    scene_file.write_text(text.replace("porosity_target = 0.45", f"compaction_friction = {mu_c!r}"))
+    return scene_file
+
+
 def test_compaction_friction_reproduces_the_packing(run, cache, tmp_path):
     """The friction brentq found, given as packing.compaction_friction, compacts once from the
     same inserted state: the same packing (the sweep's resolution points rely on it)."""
     if run["seed"] != SEEDS[0]:
         pytest.skip("one seed is enough")
     mu_c = run["seated"]["compaction_friction"]
-    text = (DECKS / "mini_dense.toml").read_text()
-    assert "porosity_target = 0.45" in text
-    scene_file = tmp_path / "fixed_mu.toml"
-    scene_file.write_text(text.replace("porosity_target = 0.45", f"compaction_friction = {mu_c!r}"))
-    r = subprocess.run([sys.executable, str(ROOT / "run.py"), str(scene_file), "--out", str(tmp_path / "out"),
-                        "--set", f"packing.seed={run['seed']}", "--set", "dissipation.times_s=[3000]"],
-                       capture_output=True, text=True, timeout=900, env=dict(os.environ, POREWATER_CACHE=str(cache)))
-    assert r.returncode == 0, r.stderr
+    _run(tmp_path / "out", cache, "--set", f"packing.seed={run['seed']}", "--set", "dissipation.times_s=[3000]",
+         scene=_with_compaction_friction(tmp_path, mu_c))
     seated = json.loads((tmp_path / "out" / "state" / "seated.json").read_text())["record"]
     assert seated["packing_trials"] == 1 and seated["compaction_friction"] == mu_c
     assert seated["porosity"] == pytest.approx(run["seated"]["porosity"], abs=1e-12)
@@ -151,13 +154,8 @@ def test_compaction_friction_reproduces_the_packing(run, cache, tmp_path):
 
 def test_a_loose_packing_is_flagged(cache, tmp_path):
     """Compaction friction 0.08 (above the measured onset of collapse) warns; the default does not."""
-    text = (DECKS / "mini_dense.toml").read_text()
-    scene_file = tmp_path / "loose_mu.toml"
-    scene_file.write_text(text.replace("porosity_target = 0.45", "compaction_friction = 0.08"))
-    r = subprocess.run([sys.executable, str(ROOT / "run.py"), str(scene_file), "--out", str(tmp_path / "out"),
-                        "--set", "dissipation.times_s=[3000]"],
-                       capture_output=True, text=True, timeout=900, env=dict(os.environ, POREWATER_CACHE=str(cache)))
-    assert r.returncode == 0, r.stderr
+    r = _run(tmp_path / "out", cache, "--set", "dissipation.times_s=[3000]",
+             scene=_with_compaction_friction(tmp_path, 0.08))
     assert "warning: compaction friction 0.080 > 0.06: a loose packing" in r.stderr
 
 
