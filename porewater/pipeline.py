@@ -184,7 +184,8 @@ def run_scene(scene: Scene, out: Path, resume: bool = False, force: bool = False
             if (seated.compaction_friction or 0.0) > LOOSE_COMPACTION_FRICTION:
                 progress.log(f"warning: compaction friction {seated.compaction_friction:.3f} > "
                              f"{LOOSE_COMPACTION_FRICTION}: a loose packing; such packings collapsed by sliding "
-                             "under the water (README, 'Resolution'): lower packing.porosity_target")
+                             "under the water (README, 'Resolution'): lower packing.porosity_target "
+                             "or packing.compaction_friction")
         else:
             seated = Seated(**seated["record"])
             progress.phase("seat: resumed from its checkpoint")
