@@ -17,7 +17,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from porewater.engine import Engine, critical_timestep  # noqa: E402
+from porewater.contacts import critical_timestep  # noqa: E402
+from porewater.engine import Engine  # noqa: E402
 
 K_BALL, K_WALL, RADIUS, DENSITY = 1.4e5, 7.0e5, 1.5e-3, 2650.0
 NX, NY, NZ = 25, 25, 5
@@ -38,7 +39,8 @@ def build(water: bool) -> tuple[Engine, float]:
     else:  # the same solid contact without the overlay
         e.command(f"pair_style gran/hooke/history {0.5 * K_BALL} {0.5 * K_BALL} 0.0 0.0 0.5 0",
                   "pair_coeff * *", f"neighbor {0.1 * RADIUS} bin", "neigh_modify delay 0 every 1 check yes")
-    e.fragment("walls", **walls, kn_ball=K_BALL, kn_wall=K_WALL, wall_water="rigid", gain=0.5, vmax=1.0, check_every=25,
+    e.fragment("walls", **walls, kn_contact=K_BALL * K_WALL / (K_BALL + K_WALL),
+               wall_water="rigid", gain=0.5, vmax=1.0, check_every=25,
                servo_tolerance=1e-4)
     e.fragment("integrate", damping=0.7)
     mass = DENSITY * 4 / 3 * 3.141592653589793 * RADIUS**3

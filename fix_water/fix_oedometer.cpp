@@ -19,7 +19,7 @@ static inline int axis_of(int w) { return w / 2; }
 static inline double inward(int w) { return (w % 2 == 0) ? 1.0 : -1.0; }
 
 FixOedometer::FixOedometer(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), kn_ball(0.0), kn_wall(0.0), k_solid(0.0), water_series_flag(0), gain(0.5),
+    Fix(lmp, narg, arg), k_solid(0.0), kn_wall(0.0), gain(0.5),
     vmax(1.0), servo_tolerance(1e-3), activated(0), check_every(1), energy(0.0), unbalanced_ratio(1.0),
     speed_max(0.0)
 {
@@ -36,17 +36,19 @@ FixOedometer::FixOedometer(LAMMPS *lmp, int narg, char **arg) :
     if (w >= 0) {
       position[w] = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
       seen[w] = 1;
-    } else if (strcmp(arg[iarg], "kn_ball") == 0) {
-      kn_ball = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
-    } else if (strcmp(arg[iarg], "kn_wall") == 0) {
-      kn_wall = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+    } else if (strcmp(arg[iarg], "kn") == 0) {
+      k_solid = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
     } else if (strcmp(arg[iarg], "water") == 0) {
-      if (strcmp(arg[iarg + 1], "rigid") == 0)
-        water_series_flag = 0;
-      else if (strcmp(arg[iarg + 1], "series") == 0)
-        water_series_flag = 1;
-      else
-        error->all(FLERR, "fix oedometer: water must be rigid or series, not {}", arg[iarg + 1]);
+      if (strcmp(arg[iarg + 1], "rigid") == 0) {
+        kn_wall = 0.0;
+      } else if (strcmp(arg[iarg + 1], "series") == 0) {
+        if (iarg + 2 >= narg) error->all(FLERR, "fix oedometer: water series needs the wall stiffness K_WALL");
+        kn_wall = utils::numeric(FLERR, arg[iarg + 2], false, lmp);
+        if (!(kn_wall > 0.0)) error->all(FLERR, "fix oedometer: water series K_WALL must be > 0");
+        iarg++;
+      } else {
+        error->all(FLERR, "fix oedometer: water must be rigid or series K_WALL, not {}", arg[iarg + 1]);
+      }
     } else if (strcmp(arg[iarg], "gain") == 0) {
       gain = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
     } else if (strcmp(arg[iarg], "vmax") == 0) {
@@ -64,12 +66,10 @@ FixOedometer::FixOedometer(LAMMPS *lmp, int narg, char **arg) :
   for (int a = 0; a < 3; a++)
     if (position[2 * a + 1] <= position[2 * a])
       error->all(FLERR, "fix oedometer: {} must be above {}", wall_names[2 * a + 1], wall_names[2 * a]);
-  if (kn_ball <= 0.0 || kn_wall <= 0.0)
-    error->all(FLERR, "fix oedometer: kn_ball and kn_wall must be given and > 0");
+  if (!(k_solid > 0.0)) error->all(FLERR, "fix oedometer: kn (the ball-wall contact stiffness) must be given and > 0");
   if (gain <= 0.0 || gain > 1.0) error->all(FLERR, "fix oedometer: gain must be in (0, 1]");
   if (vmax <= 0.0) error->all(FLERR, "fix oedometer: vmax must be > 0");
 
-  k_solid = kn_ball * kn_wall / (kn_ball + kn_wall);    // PFC: ball and wall in series
   for (int w = 0; w < NWALL; w++) position0[w] = measured[w] = position[w];
 
   scalar_flag = 1;
@@ -182,7 +182,7 @@ bool FixOedometer::wall_contact(int i, int w, const double *walls, double &gap, 
   delta = atom->radius[i] - gap;
   if (delta <= 0.0) return false;
   double kw = water.kw[i];
-  kwc = water_series_flag ? water_series(kw, kn_wall) : kw;
+  kwc = kn_wall > 0.0 ? water_series(kw, kn_wall) : kw;
   c = 0.0;
   if (kwc > 0.0) {
     double gap0 = inward(w) * (water.x0[i][a] - position0[w]);
@@ -270,17 +270,19 @@ double FixOedometer::compute_scalar()
 
 double FixOedometer::compute_vector(int n)
 {
-  if (n < NWALL) return measured[n];
-  if (n < 2 * NWALL) return force[n - NWALL];
-  if (n < 3 * NWALL) return stress(n - 2 * NWALL);
-  if (n == 18) return unbalanced_ratio;
-  if (n == 19) return servo_error();
-  if (n == 20) {
+  using namespace OedometerVector;
+  int entry = n + 1;    // LAMMPS passes a 0-based index; the layout is 1-based
+  if (entry >= POSITION && entry < POSITION + NWALL) return measured[entry - POSITION];
+  if (entry >= FORCE && entry < FORCE + NWALL) return force[entry - FORCE];
+  if (entry >= STRESS && entry < STRESS + NWALL) return stress(entry - STRESS);
+  if (entry == UNBALANCED) return unbalanced_ratio;
+  if (entry == SERVO_ERROR) return servo_error();
+  if (entry == CONTACTS) {
     double contacts = 0.0;
     for (int w = 0; w < NWALL; w++) contacts += ncontact[w];
     return contacts;
   }
-  return speed_max;
+  return speed_max;    // SPEED
 }
 
 void FixOedometer::write_restart(FILE *fp)

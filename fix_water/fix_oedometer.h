@@ -1,19 +1,18 @@
 /* fix oedometer: the six rigid, frictionless, axis-aligned walls of the oedometer.
-   Each wall contact carries the solid spring (PFC series stiffness of ball and wall)
-   and the water spring (K_w alone, "rigid", or Eq 18's series with K_wall, "series").
-   Each wall is fixed or servo-controlled to a normal stress (PFC servo, METHOD.md s.5).
+   Each wall contact carries the solid spring kn * delta (kn the ball-wall contact
+   stiffness) and the water spring (K_w alone, "rigid", or Eq 18's series with the
+   wall's K_WALL, "series"). Each wall is fixed or servo-controlled to a normal stress
+   (PFC servo, docs/method.md).
 
      fix ID group oedometer xlo X xhi X ylo Y yhi Y zlo Z zhi Z
-         kn_ball K kn_wall K [water rigid|series] [gain A] [vmax V] [check_every N]
+         kn K [water rigid|series K_WALL] [gain A] [vmax V] [check_every N]
      fix_modify ID servo WALL STRESS_PA | fixed WALL | servo_tolerance REL | vmax V | gain A
          (WALL = xlo xhi ylo yhi zlo zhi or all)
 
-   Global vector (fix_modify energy yes adds the wall energy to pe), all from the last
-   force evaluation: 1-6 wall positions, 7-12 normal forces (compression +), 13-18 normal stresses,
-     19 unbalanced-force ratio, 20 largest relative servo error, 21 wall contacts,
-     22 largest servo wall speed. Define this fix after gravity and before damping:
-     the unbalanced force is read before local damping changes it, on every N-th step
-     (check_every, as the fix halt that reads it). */
+   Global vector (layout: oedometer_vector.h; fix_modify energy yes adds the wall energy
+   to pe), all from the last force evaluation. Define this fix after gravity and before
+   damping: the unbalanced force is read before local damping changes it, on every N-th
+   step (check_every, as the fix halt that reads it). */
 #ifdef FIX_CLASS
 #else
 
@@ -21,6 +20,7 @@
 #define FIX_WATER_FIX_OEDOMETER_H
 
 #include "fix.h"
+#include "oedometer_vector.h"
 #include "water_property.h"
 
 namespace LAMMPS_NS {
@@ -28,7 +28,7 @@ namespace LAMMPS_NS {
 class FixOedometer : public Fix {
  public:
   static constexpr int NWALL = 6;
-  static constexpr int NVECTOR = 22;
+  static constexpr int NVECTOR = OedometerVector::SIZE;
 
   FixOedometer(class LAMMPS *, int, char **);
   ~FixOedometer() override;
@@ -52,8 +52,8 @@ class FixOedometer : public Fix {
   double position[NWALL], position0[NWALL], target[NWALL];
   double measured[NWALL];    // wall positions the last forces were computed at
   int servo[NWALL];
-  double kn_ball, kn_wall, k_solid;    // k_solid: PFC series ball-wall stiffness
-  int water_series_flag;
+  double k_solid;    // solid ball-wall contact stiffness
+  double kn_wall;    // > 0: water in series with the wall (Eq 18); 0: rigid wall
   double gain, vmax, servo_tolerance;
   int activated;
   int check_every;

@@ -3,8 +3,8 @@ per-atom K_w through lmp.numpy, and runs to verified equilibrium (fix halt)."""
 from __future__ import annotations
 
 import ctypes
-import math
 import os
+import re
 import sys
 from pathlib import Path
 
@@ -13,11 +13,23 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 TEMPLATES = ROOT / "decks" / "templates"
 PLUGIN = Path(os.environ.get("POREWATER_PLUGIN", ROOT / "build" / "fixwaterplugin.so"))
-
-# fix oedometer global vector, 1-based as LAMMPS numbers it (fix_water/fix_oedometer.h)
 WALLS = ("xlo", "xhi", "ylo", "yhi", "zlo", "zhi")
-F_POSITION, F_FORCE, F_STRESS = 1, 7, 13
-F_UNBALANCED, F_SERVO_ERROR, F_CONTACTS, F_SPEED = 19, 20, 21, 22
+
+
+def _vector_layout() -> dict[str, int]:
+    """fix oedometer's global vector, 1-based as LAMMPS numbers it: the `NAME = value`
+    lines of fix_water/oedometer_vector.h, its one definition."""
+    text = (ROOT / "fix_water" / "oedometer_vector.h").read_text()
+    layout = {name: int(value) for name, value in re.findall(r"^\s*([A-Z_]+)\s*=\s*(\d+),?", text, re.M)}
+    if "SIZE" not in layout:
+        raise ImportError("fix_water/oedometer_vector.h: no SIZE entry in the vector layout")
+    return layout
+
+
+VECTOR = _vector_layout()
+# deck fragments name single entries, e.g. f_walls[{VECTOR[STRESS_zhi]}]
+_VECTOR_ENTRIES = {**VECTOR, **{f"{block}_{wall}": VECTOR[block] + k for block in ("POSITION", "FORCE", "STRESS")
+                                for k, wall in enumerate(WALLS)}}
 
 
 class EngineError(RuntimeError):
@@ -59,10 +71,11 @@ def finalize_mpi() -> None:
 
 
 def render(name: str, **params) -> list[str]:
-    """A deck fragment decks/templates/NAME.lmp with {param} fields filled."""
+    """A deck fragment decks/templates/NAME.lmp with {param} fields filled; {VECTOR[NAME]}
+    (or {VECTOR[BLOCK_wall]}) is an index of fix oedometer's vector."""
     text = (TEMPLATES / f"{name}.lmp").read_text()
     lines = []
-    for raw in text.format_map(params).splitlines():
+    for raw in text.format_map({"VECTOR": _VECTOR_ENTRIES, **params}).splitlines():
         line = raw.split("#", 1)[0].strip()
         if line:
             lines.append(line)
@@ -124,14 +137,15 @@ class Engine:
 
     def walls(self) -> dict[str, np.ndarray]:
         """Wall positions (m), normal forces (N) and stresses (Pa), in WALLS order."""
-        v = [self.lmp.numpy.extract_fix("walls", 0, 1, i) for i in range(F_SPEED)]
+        v = [None] + [self.lmp.numpy.extract_fix("walls", 0, 1, i) for i in range(VECTOR["SIZE"])]
+        block = lambda name: np.array(v[VECTOR[name] : VECTOR[name] + len(WALLS)])  # noqa: E731
         return {
-            "position_m": np.array(v[F_POSITION - 1 : F_POSITION + 5]),
-            "force_n": np.array(v[F_FORCE - 1 : F_FORCE + 5]),
-            "stress_pa": np.array(v[F_STRESS - 1 : F_STRESS + 5]),
-            "unbalanced_ratio": v[F_UNBALANCED - 1],
-            "servo_error": v[F_SERVO_ERROR - 1],
-            "contacts": v[F_CONTACTS - 1],
+            "position_m": block("POSITION"),
+            "force_n": block("FORCE"),
+            "stress_pa": block("STRESS"),
+            "unbalanced_ratio": v[VECTOR["UNBALANCED"]],
+            "servo_error": v[VECTOR["SERVO_ERROR"]],
+            "contacts": v[VECTOR["CONTACTS"]],
         }
 
     def compute_array(self, cid: str) -> np.ndarray:
@@ -165,13 +179,3 @@ class Engine:
                 f"{state['unbalanced_ratio']:.3g}, servo error {state['servo_error']:.3g}; "
                 "raise dem.max_steps or relax dem.unbalanced_ratio / dem.servo_tolerance")
         return steps
-
-
-def critical_timestep(mass_kg: float, k_ball_ball: float, k_ball_wall: float,
-                      k_tangential: float) -> float:
-    """min sqrt(m_eff / k) over ball-ball (m/2), ball-wall (m) and tangential contacts
-    (m/2 reduced by rolling, 2/7, for solid spheres), stiffnesses including water."""
-    candidates = [math.sqrt(0.5 * mass_kg / k_ball_ball), math.sqrt(mass_kg / k_ball_wall)]
-    if k_tangential > 0:
-        candidates.append(math.sqrt(mass_kg / 7.0 / k_tangential))
-    return min(candidates)

@@ -15,7 +15,8 @@ from postproc import terzaghi
 from postproc.chain import Chain
 from postproc.report import write_json
 
-from .engine import WALLS, Engine, EngineError, critical_timestep
+from .contacts import ContactStiffness, critical_timestep
+from .engine import WALLS, Engine, EngineError
 from .records import Calibration, Layer, Seated, Stage, Undrained
 from .scene import Scene
 from .solver import LayerSolution, solve_bisection, solve_broyden, stiffness_from_beta, warm_start
@@ -54,6 +55,7 @@ class Oedometer:
         self.diameter = 2 * p.radius_m
         self.volume_particle = 4.0 / 3.0 * math.pi * p.radius_m**3
         self.mass = p.density_kg_m3 * self.volume_particle
+        self.stiffness = ContactStiffness.of_scene(scene)
         self.k_ball = c.ball_normal_stiffness_n_m
         self.k_wall = c.wall_normal_stiffness_n_m
         self.k_ball_wall = self.k_ball * self.k_wall / (self.k_ball + self.k_wall)  # PFC series
@@ -91,8 +93,8 @@ class Oedometer:
         self._contacts(s.contact.friction if friction is None else friction)
         if s.load.gravity_m_s2 > 0:  # a scene without gravity gets no gravity fix
             e.fragment("gravity", gravity_m_s2=s.load.gravity_m_s2, density_kg_m3=s.packing.density_kg_m3)
-        e.fragment("walls", **dict(zip(WALLS, walls)), kn_ball=self.k_ball, kn_wall=self.k_wall,
-                   wall_water=s.contact.wall_water, gain=s.dem.servo_gain,
+        e.fragment("walls", **dict(zip(WALLS, walls)), kn_contact=self.k_ball_wall,
+                   wall_water=self.stiffness.wall_water_option(), gain=s.dem.servo_gain,
                    vmax=1e-3 * self.radius / self._timestep(0.0),
                    servo_tolerance=s.dem.servo_tolerance, check_every=s.dem.check_every)
         e.fragment("integrate", damping=s.dem.local_damping)

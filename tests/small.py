@@ -36,9 +36,14 @@ def styles(e: Engine, walls=(-0.01, 0.01, -0.01, 0.01, -0.01, 0.01), wall_water=
     e.fragment("contacts", water_state="", kn_contact=0.5 * K_BALL, kt_contact=0.5 * K_BALL,
                friction=friction, skin_m=0.2 * RADIUS)
     xlo, xhi, ylo, yhi, zlo, zhi = walls
-    e.fragment("walls", xlo=xlo, xhi=xhi, ylo=ylo, yhi=yhi, zlo=zlo, zhi=zhi, kn_ball=K_BALL,
-               kn_wall=K_WALL, wall_water=wall_water, gain=0.5, vmax=0.1, servo_tolerance=1e-4, check_every=25)
+    e.fragment("walls", xlo=xlo, xhi=xhi, ylo=ylo, yhi=yhi, zlo=zlo, zhi=zhi, kn_contact=K_BALL * K_WALL / (K_BALL + K_WALL),
+               wall_water=wall_option(wall_water), gain=0.5, vmax=0.1, servo_tolerance=1e-4, check_every=25)
     e.command("fix integrate all nve/sphere", "timestep 1e-7")
+
+
+def wall_option(wall_water: str) -> str:
+    """fix oedometer's water keyword: rigid, or in series with the wall's K_WALL (Eq 18)."""
+    return f"series {K_WALL!r}" if wall_water == "series" else "rigid"
 
 
 def forces(e: Engine) -> np.ndarray:

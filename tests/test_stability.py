@@ -71,7 +71,7 @@ def test_water_stiffness_jump_by_1e3_ends_on_the_closed_form():
     """K_w up by 1e3 and back down between two runs, under the servoed 1D load: each run ends
     with the top wall within the servo tolerance and the column at the spring-chain closed form
     of its K_w (the water springs are elastic from activation, so the state has no memory)."""
-    from porewater.engine import critical_timestep
+    from porewater.contacts import critical_timestep
     from postproc.chain import Chain
     from small import K_BALL, K_WALL, MASS, RADIUS, set_by_id, system
 
