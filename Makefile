@@ -4,20 +4,26 @@ SHELL   := /bin/bash
 PYTHON  ?= $(shell command -v python3.11 || command -v python3)
 VENV    := .venv
 PY      := $(VENV)/bin/python
+PIP     := $(PY) -m pip install --disable-pip-version-check -q
 STAMP   := $(VENV)/.requirements.stamp
+TESTSTAMP := $(VENV)/.requirements-test.stamp
 PLUGIN  := build/fixwaterplugin.so
 SOURCES := $(wildcard fix_water/*.cpp fix_water/*.h) fix_water/CMakeLists.txt
 NP      ?= 2
 SCENE   ?= loose
 
-.PHONY: run test plugin bench clean
+.PHONY: run test test-fast plugin bench clean
 
 # --resume: a second call finds the run finished (or continues an interrupted one)
 run: $(PLUGIN)
 	$(VENV)/bin/mpirun -np $(NP) $(PY) run.py $(SCENE) --resume $(ARGS)
 
-test: $(PLUGIN)
+test: $(PLUGIN) $(TESTSTAMP)
 	$(PY) -m pytest tests
+
+# everything but the end-to-end and multi-rank runs
+test-fast: $(PLUGIN) $(TESTSTAMP)
+	$(PY) -m pytest tests -m "not slow"
 
 plugin: $(PLUGIN)
 
@@ -27,8 +33,14 @@ bench: $(PLUGIN)
 $(PY):
 	$(PYTHON) -m venv $(VENV)
 
-$(STAMP): requirements.txt | $(PY)
-	$(PY) -m pip install --disable-pip-version-check -q -r requirements.txt
+# the pinned dependencies, then porewater itself (editable: the repository is the package)
+$(STAMP): requirements.txt pyproject.toml | $(PY)
+	$(PIP) -r requirements.txt
+	$(PIP) --no-deps -e .
+	touch $@
+
+$(TESTSTAMP): requirements-test.txt $(STAMP)
+	$(PIP) -r requirements-test.txt
 	touch $@
 
 # Built with the mpich wheel's mpicxx against the lammps wheel's headers and liblammps.so.

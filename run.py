@@ -1,6 +1,5 @@
 #!/usr/bin/env python
-"""Command line: python run.py [SCENE] [--out DIR] [--set KEY=VALUE ...] [--resume] [--force]
-              python run.py sweep SCENE [--out DIR] [--grid KEY=V1,V2 ...]"""
+"""The command line. `run.py --help` lists the scenes and the subcommands."""
 from __future__ import annotations
 
 import os
@@ -14,14 +13,29 @@ from pathlib import Path
 
 from porewater.engine import EngineError
 from porewater.pipeline import RunExistsError, run_scene
-from porewater.scene import SceneError, load_scene
+from porewater.scene import SceneError, load_scene, scene_keys, scene_names
+
+SUBCOMMANDS = {
+    "sweep": "error against run time over a scene's accuracy knobs and resolution (sweep.csv, pareto.png)",
+    "keys": "every scene key with its type, default, unit and description",
+}
+
+
+def _root_rank() -> bool:
+    return os.environ.get("PMI_RANK", "0") == "0"  # MPICH's launcher names the rank before LAMMPS starts
+
+
+def _epilog() -> str:
+    lines = ["scenes (decks/): " + ", ".join(scene_names()), "", "subcommands:"]
+    lines += [f"  run.py {name} ...   {text}" for name, text in SUBCOMMANDS.items()]
+    lines += ["", "Errors exit with status 2 and name the key, phase or deck line that caused them."]
+    return "\n".join(lines)
 
 
 def sweep(argv) -> int:
     from porewater.sweep import parse_grid, run_sweep
 
-    parser = argparse.ArgumentParser(prog="run.py sweep", description="error against run time over the "
-                                     "accuracy knobs and the resolution of a scene")
+    parser = argparse.ArgumentParser(prog="run.py sweep", description=SUBCOMMANDS["sweep"])
     parser.add_argument("scene", help="scene name in decks/ or a scene file")
     parser.add_argument("--out", type=Path, help="output directory (default runs/sweep_SCENE)")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
@@ -36,8 +50,36 @@ def sweep(argv) -> int:
     except (SceneError, RunExistsError, EngineError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    if os.environ.get("PMI_RANK", "0") == "0":  # every rank holds the frame; rank 0 shows it
+    if _root_rank():  # every rank holds the frame; rank 0 shows it
         print(frame.to_string(index=False), file=sys.stderr)
+    return 0
+
+
+def keys(argv) -> int:
+    parser = argparse.ArgumentParser(prog="run.py keys", description=SUBCOMMANDS["keys"])
+    parser.add_argument("scene", nargs="?", help="also show this scene's values")
+    args = parser.parse_args(argv)
+    scene = None
+    if args.scene:
+        try:
+            scene = load_scene(args.scene)
+        except SceneError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+    data = scene.model_dump() if scene else None
+    kind = scene.packing.kind if scene else None
+    for row in scene_keys():
+        if kind and row["packing"] and row["packing"] != kind:
+            continue  # the other packing kind's keys
+        applies = f" (packing.kind = {row['packing']})" if row["packing"] and not kind else ""
+        print(f"{row['key']}{applies}")
+        print(f"    type {row['type']}, unit {row['unit']}, default {row['default']}")
+        if data is not None:
+            value = data
+            for part in row["key"].split("."):
+                value = value.get(part) if isinstance(value, dict) else None
+            print(f"    {scene.name}: {value}")
+        print(f"    {row['description']}")
     return 0
 
 
@@ -45,19 +87,23 @@ def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if argv and argv[0] == "sweep":
         return sweep(argv[1:])
-    parser = argparse.ArgumentParser(description="DEM oedometer consolidation with water elements "
-                                     "(Cui, Chan & Nouri 2017)")
-    parser.add_argument("scene", nargs="?", default="loose", help="scene name in decks/ or a scene file")
+    if argv and argv[0] == "keys":
+        return keys(argv[1:])
+    parser = argparse.ArgumentParser(
+        description="DEM oedometer consolidation with water elements (Cui, Chan & Nouri 2017)",
+        epilog=_epilog(), formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("scene", nargs="?", default="loose", help="scene name in decks/ or a scene file "
+                        "(default: loose)")
     parser.add_argument("--out", type=Path, help="output directory (default runs/SCENE)")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                        help="override a scene key with a TOML value, e.g. packing.lattice=[10,10,8]")
+                        help="override a scene key with a TOML value, e.g. packing.lattice=[10,10,8] "
+                        "(run.py keys lists them)")
     parser.add_argument("--resume", action="store_true", help="continue an interrupted run in --out")
     parser.add_argument("--force", action="store_true", help="overwrite a run in --out")
     args = parser.parse_args(argv)
     try:
         scene = load_scene(args.scene, args.overrides)
-        out = args.out or Path("runs") / scene.name
-        run_scene(scene, out, resume=args.resume, force=args.force)
+        run_scene(scene, args.out or Path("runs") / scene.name, resume=args.resume, force=args.force)
     except (SceneError, RunExistsError, EngineError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -13,12 +13,9 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import argparse
 import sys
 import time
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-
-from porewater.contacts import critical_timestep  # noqa: E402
-from porewater.engine import Engine  # noqa: E402
+from porewater.contacts import critical_timestep
+from porewater.engine import Engine
 
 K_BALL, K_WALL, RADIUS, DENSITY = 1.4e5, 7.0e5, 1.5e-3, 2650.0
 NX, NY, NZ = 25, 25, 5

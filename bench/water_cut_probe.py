@@ -1,6 +1,6 @@
 """From a finished run's undrained checkpoint, cut every layer's K_w by the same factors and
 report the settlement and the layer pore pressures at equilibrium (one trial each, no solver).
-A skeleton that settles much more than 1 - u/u0 collapses under the water (README).
+A skeleton that settles much more than 1 - u/u0 collapses under the water (docs/validation.md).
 
     .venv/bin/python bench/water_cut_probe.py RUN_DIR [FACTOR ...]     (default 0.3 0.1 0.03)
 """
@@ -14,10 +14,10 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from porewater.phases import Oedometer  # noqa: E402
-from porewater.records import Undrained  # noqa: E402
-from porewater.scene import Scene  # noqa: E402
+from porewater.records import Undrained
+from porewater.rundir import RunDirectory
+from porewater.scene import Scene
+from porewater.system import OedometerSystem
 
 
 def main() -> int:
@@ -26,13 +26,12 @@ def main() -> int:
     parser.add_argument("factors", type=float, nargs="*", default=[0.3, 0.1, 0.03])
     args = parser.parse_args()
     scene = Scene(**json.loads((args.run / "scene.json").read_text()))
-    undrained = Undrained(**json.loads((args.run / "state" / "undrained.json").read_text())["record"])
-    calibration = json.loads((args.run / "calibration.json").read_text())
-    s_f = calibration["m_v_m2_n"] * undrained.u_initial_pa * undrained.height_m  # Eq 42
+    run = RunDirectory(args.run)
+    undrained = run.record("undrained", Undrained)
+    s_f = undrained.s_final_m
     u0 = np.asarray(undrained.layer_u_pa)
-    oed = Oedometer(scene, Path(tempfile.mkdtemp(prefix="probe_")))  # its log goes there
-    oed.state_dir = args.run / "state"  # read the run's checkpoints, write nothing into it
-    oed.water_active = True
+    # reads the run's checkpoints and writes none; its log goes to a temporary folder
+    oed = OedometerSystem(scene, run.state, Path(tempfile.mkdtemp(prefix="probe_")) / "lammps.log")
     for factor in args.factors:
         oed.restore("undrained")
         x_before = oed.engine.gather("x", 3).copy()

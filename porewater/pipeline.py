@@ -1,309 +1,228 @@
-"""Runs a scene through its phases with checkpoints, resume and the final report."""
+"""Runs a scene: the phase table in order, each phase computed or, on --resume, read back
+from its record; then the report. A phase that is computed makes every later one computed
+too, so a resumed run repeats an uninterrupted one exactly."""
 from __future__ import annotations
 
-import hashlib
-import json
 import os
-import shutil
 import sys
 import time
-from dataclasses import asdict
-from pathlib import Path
+from dataclasses import dataclass, field
+from functools import partial
+from typing import Callable
 
 import numpy as np
 import pandas as pd
 
-from postproc import report
+from postproc import report as report_files
 from postproc.chain import row_layers
 
-from .phases import Oedometer
-from .records import Calibration, Layer, Seated, Stage, Undrained
+from . import packing, phases
+from .records import Calibration, Record, Seated, Stage, Undrained
+from .rundir import RunDirectory, RunExistsError, scene_data
 from .scene import Scene
+from .progress import Progress
+from .system import OedometerSystem, chain_model
+
+__all__ = ["run_scene", "RunExistsError"]
 
 
-class RunExistsError(RuntimeError):
-    pass
+@dataclass
+class RunContext:
+    """What the phases of one run share: the scene, the system, the run directory, the
+    progress display, the records so far (by phase name) and the packing time spent in this
+    process."""
+    scene: Scene
+    system: OedometerSystem
+    run: RunDirectory
+    progress: Progress
+    records: dict[str, Record] = field(default_factory=dict)
+    packing_s: float = 0.0
+
+    def stages(self) -> list[Stage]:
+        return [r for name, r in self.records.items() if name.startswith("stage_")]
 
 
-PACKING_PROTOCOL = 3  # raise when the packing generator changes: old cached packings are then not reused
-# the packing equilibrates to its own criterion (phases.PACK_*), so these knobs do not shape it
-_DEM_NOT_IN_PACKING = ("unbalanced_ratio", "servo_tolerance", "max_steps", "local_damping")
-# measured on 600 spheres: 0.052 kept its skeleton, 0.08 began to slide, 0.112 collapsed (README)
-LOOSE_COMPACTION_FRICTION = 0.06
+@dataclass(frozen=True)
+class Phase:
+    name: str  # its record's (and checkpoint's) name
+    record: type[Record]
+    compute: Callable[[RunContext], Record]
+    done: Callable[[RunContext, Record], str]  # its progress line
+    label: str  # what a resumed run calls it
+    stage: bool = False  # a dissipation stage (the stage bar)
 
 
-def packing_cache(scene: Scene) -> Path | None:
-    """Where a random packing (before the seat phase) is kept, keyed by everything that shapes it."""
-    if scene.packing.kind != "random":
-        return None
-    key = json.dumps({"protocol": PACKING_PROTOCOL, "packing": scene.packing.model_dump(), "contact": scene.contact.model_dump(),
-                      "seating_stress_pa": scene.load.seating_stress_pa, "gravity": scene.load.gravity_m_s2,
-                      "dem": scene.dem.model_dump(exclude=set(_DEM_NOT_IN_PACKING))}, sort_keys=True)
-    root = Path(os.environ.get("POREWATER_CACHE", Path(__file__).resolve().parent.parent / "runs" / ".packings"))
-    return root / hashlib.sha1(key.encode()).hexdigest()[:16]
+def _seat(ctx: RunContext) -> Seated:
+    scene = ctx.scene
+    cached = packing.cached_record(scene)
+    if cached is None:
+        ctx.progress.log(f"pack: {scene.packing.kind}, {scene.n_particles} particles")
+    else:
+        ctx.progress.log(f"pack: cached packing {packing.cache_dir(scene).name}, porosity {cached.porosity:.4f} "
+                         f"(built in {cached.pack_s:.1f} s)")
+    seated, ctx.packing_s = phases.seat(ctx.system)
+    return seated
 
 
-def _copy_packed(src: Path, dst: Path) -> None:
-    """The packed checkpoint (restart and record), between a run's state and the cache."""
-    dst.mkdir(parents=True, exist_ok=True)
-    for name in ("packed.restart", "packed.json"):
-        shutil.copyfile(src / name, dst / name)
+def _seat_done(ctx: RunContext, seated: Seated) -> str:
+    friction = "" if seated.compaction_friction is None else f", compaction friction {seated.compaction_friction:.3f}"
+    line = (f"seat: {seated.dem_steps} steps, porosity {seated.porosity:.4f}{friction}, "
+            f"packing {ctx.packing_s:.1f} s + seating {seated.wall_s:.1f} s")
+    if (seated.compaction_friction or 0.0) > packing.LOOSE_COMPACTION_FRICTION:
+        line += (f"\nwarning: compaction friction {seated.compaction_friction:.3f} > "
+                 f"{packing.LOOSE_COMPACTION_FRICTION}: a loose packing; such packings collapsed by sliding "
+                 "under the water (docs/validation.md): lower packing.porosity_target "
+                 "or packing.compaction_friction")
+    return line
 
 
-class Progress:
-    """tqdm bars on a terminal (one for the phases, one for the stages), plain log lines
-    otherwise; silent off rank 0."""
-
-    PHASES = 4  # seat (with pack), calibrate, undrained, dissipate
-
-    def __init__(self, enabled: bool):
-        self.enabled = enabled
-        self.tty = enabled and sys.stderr.isatty()
-        self.phase_bar = self.bar = None
-        if self.tty:
-            from tqdm import tqdm
-
-            self.phase_bar = tqdm(total=self.PHASES, desc="phases", unit="phase", file=sys.stderr, position=0)
-
-    def log(self, text: str) -> None:
-        if not self.enabled:
-            return
-        if self.phase_bar is not None:
-            self.phase_bar.write(text, file=sys.stderr)
-        else:
-            print(text, file=sys.stderr, flush=True)
-
-    def phase(self, text: str) -> None:
-        """A phase is done (or found done on resume)."""
-        self.log(text)
-        if self.phase_bar is not None:
-            self.phase_bar.update(1)
-
-    def stages(self, total: int, done: int) -> None:
-        if self.tty:
-            from tqdm import tqdm
-
-            self.bar = tqdm(total=total, initial=done, desc="dissipate", unit="stage", file=sys.stderr,
-                            position=1, leave=False)
-
-    def advance(self, text: str) -> None:
-        self.log(text)
-        if self.bar is not None:
-            self.bar.update(1)
-
-    def close(self) -> None:
-        for bar in (self.bar, self.phase_bar):
-            if bar is not None:
-                bar.close()
-        self.bar = self.phase_bar = None
+def _calibrate_done(ctx: RunContext, c: Calibration) -> str:
+    return (f"calibrate: m_v = {c.m_v_m2_n * 1e6:.5f} m2/MN, C_s = {c.c_s_m2_n * 1e6:.5f} m2/MN, "
+            f"B = {c.b_value:.5f} (1D {c.b_value_1d:.5f})")
 
 
-def _load_record(state: Path, name: str):
-    path = state / f"{name}.json"
-    return json.loads(path.read_text()) if path.exists() else None
+def _undrained_done(ctx: RunContext, u: Undrained) -> str:
+    return (f"undrained: K_w = {u.k_w_undrained_n_m:.4g} N/m ({u.k_w_undrained_n_m / ctx.system.stiffness.ball_n_m:.1f} "
+            f"K_ball), u/increment = {u.u_measured_pa / u.increment_pa:.5f} in {u.iterations} iterations")
 
 
-def _prepare(out: Path, scene: Scene, resume: bool, force: bool) -> None:
-    finished = (out / "summary.json").exists()
-    started = (out / "state").exists()
-    if force:
-        for name in ("state", "dumps"):
-            shutil.rmtree(out / name, ignore_errors=True)
-        for name in ("summary.json", "stages.csv", "layers.csv", "calibration.json", "scene.json",
-                     "settlement.png", "pore_pressure.png"):
-            (out / name).unlink(missing_ok=True)
-    elif finished:
-        raise RunExistsError(f"{out} holds a finished run: choose another --out or pass --force")
-    elif started and not resume:
-        raise RunExistsError(f"{out} holds an unfinished run: pass --resume to continue it or --force to restart")
-    elif resume and started and not _same_scene(out, scene):
-        raise RunExistsError(f"--resume: the scene differs from the one {out} was started with")
+def _stage(index: int, time_s: float, ctx: RunContext) -> Stage:
+    previous = ctx.records.get(f"stage_{index - 1:03d}")
+    return phases.dissipate_stage(ctx.system, index, time_s, ctx.records["undrained"], previous,
+                                  ctx.run.dump_path(index) if ctx.scene.output.dump else None)
 
 
-def _scene_data(scene: Scene) -> dict:
-    """The scene as resolved, as plain JSON data (what scene.json holds)."""
-    return json.loads(scene.model_dump_json())
+def _stage_done(ctx: RunContext, stage: Stage) -> str:
+    worst = max((abs(l.u_ratio - l.u_target_ratio) / l.u_target_ratio for l in stage.layers
+                 if l.stop != "floor"), default=0.0)
+    flags = sum(l.stop == "best_attainable" for l in stage.layers)
+    floors = sum(l.stop == "floor" for l in stage.layers)
+    return (f"stage {stage.stage}: T_v = {stage.time_factor:.4f}, U = {stage.U_dem:.4f} "
+            f"(Terzaghi {stage.U_terzaghi:.4f}), {stage.iterations} equilibrations, "
+            f"worst layer {100 * worst:.2f} %"
+            f"{f', {floors} at the floor' if floors else ''}"
+            f"{f', {flags} best_attainable' if flags else ''}")
 
 
-def _same_scene(out: Path, scene: Scene) -> bool:
-    stored = out / "scene.json"
-    return stored.exists() and json.loads(stored.read_text()) == _scene_data(scene)
+def phase_table(scene: Scene) -> list[Phase]:
+    table = [
+        Phase("seated", Seated, _seat, _seat_done, "seat"),
+        Phase("calibrated", Calibration, lambda c: phases.calibrate(c.system, c.records["seated"]),
+              _calibrate_done, "calibrate"),
+        Phase("undrained", Undrained,
+              lambda c: phases.undrained(c.system, c.records["seated"], c.records["calibrated"]),
+              _undrained_done, "undrained"),
+    ]
+    for index, time_s in enumerate(scene.dissipation.times_s, start=1):
+        table.append(Phase(f"stage_{index:03d}", Stage, partial(_stage, index, time_s), _stage_done,
+                           f"stage {index}", stage=True))
+    return table
 
 
-def run_scene(scene: Scene, out: Path, resume: bool = False, force: bool = False) -> dict:
-    out = Path(out)
+def run_scene(scene: Scene, out, resume: bool = False, force: bool = False) -> dict | None:
+    """Run (or resume) a scene into directory `out`; the summary on rank 0, None elsewhere."""
+    run = RunDirectory(out)
     # --force starts afresh: rank 0 clears the folder while the other ranks would still
     # see its old checkpoints and take another path through the phases (a deadlock)
     resume = resume and not force
-    if resume and (out / "summary.json").exists():
-        if not _same_scene(out, scene):
-            raise RunExistsError(f"--resume: the scene differs from the one {out} was run with")
+    if resume and run.finished:
+        if not run.same_scene(scene):
+            raise RunExistsError(f"--resume: the scene differs from the one {run.root} was run with")
         if os.environ.get("PMI_RANK", "0") == "0":  # before LAMMPS starts: the rank from MPICH's launcher
-            print(f"{out} holds this run, finished: nothing to do (--force reruns it)", file=sys.stderr)
-        return json.loads((out / "summary.json").read_text())
-    out.mkdir(parents=True, exist_ok=True)
+            print(f"{run.root} holds this run, finished: nothing to do (--force reruns it)", file=sys.stderr)
+        return run.summary()
+    run.root.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
-    oed = None
+    system = None
     try:
-        oed = Oedometer(scene, out)
-        progress = Progress(oed.is_root)
-        if oed.is_root:
-            _prepare(out, scene, resume, force)
-            report.write_json(out / "scene.json", _scene_data(scene))
-        state = out / "state"
-
-        seated = _load_record(state, "seated") if resume else None
-        packing_s = 0.0  # spent packing in this process
-        cache = packing_cache(scene)
-        if seated is None:
-            packed = None
-            if cache is not None and (cache / "packed.restart").exists():
-                if oed.is_root:
-                    _copy_packed(cache, state)
-                packed = Seated(**_load_record(cache, "packed")["record"])
-                progress.log(f"pack: cached packing {cache.name}, porosity {packed.porosity:.4f} "
-                             f"(built in {packed.pack_s:.1f} s)")
+        system = OedometerSystem(scene, run.state, run.log_file)
+        progress = Progress(system.is_root)
+        if system.is_root:
+            run.prepare(scene, resume, force)
+        ctx = RunContext(scene, system, run, progress)
+        table = phase_table(scene)
+        resuming = resume
+        for phase in table:
+            if phase.stage and phase.name == "stage_001":
+                done = 0
+                while resuming and done < len(table) - 3 and (run.state / f"{table[3 + done].name}.json").exists():
+                    done += 1
+                progress.stages(len(table) - 3, done)
+            record = run.record(phase.name, phase.record) if resuming else None
+            if record is None:
+                resuming = False  # every later phase starts from this one's new state
+                record = phase.compute(ctx)
+                if system.is_root:
+                    run.save(phase.name, record)
+                ctx.records[phase.name] = record
+                (progress.advance if phase.stage else progress.phase)(phase.done(ctx, record))
             else:
-                progress.log(f"pack: {scene.packing.kind}, {scene.n_particles} particles")
-                packing_s = oed.pack()
-                if cache is not None:  # a random packing: kept for every run that shares it
-                    packed = oed.packed_record(packing_s)
-                    oed.checkpoint("packed", asdict(packed))
-                    if oed.is_root:
-                        _copy_packed(state, cache)
-            if packed is not None:  # fresh and cached runs seat the same restored state
-                oed.restore("packed")  # LAMMPS reads a restart on rank 0 only: no race with the copy
-            seated = oed.seat()
-            if packed is not None:
-                seated.pack_s = packed.pack_s
-                seated.compaction_friction, seated.packing_trials = packed.compaction_friction, packed.packing_trials
-            oed.checkpoint("seated", asdict(seated))
-            friction = "" if seated.compaction_friction is None else f", compaction friction {seated.compaction_friction:.3f}"
-            progress.phase(f"seat: {seated.dem_steps} steps, porosity {seated.porosity:.4f}{friction}, "
-                           f"packing {packing_s:.1f} s + seating {seated.wall_s:.1f} s")
-            if (seated.compaction_friction or 0.0) > LOOSE_COMPACTION_FRICTION:
-                progress.log(f"warning: compaction friction {seated.compaction_friction:.3f} > "
-                             f"{LOOSE_COMPACTION_FRICTION}: a loose packing; such packings collapsed by sliding "
-                             "under the water (README, 'Resolution'): lower packing.porosity_target "
-                             "or packing.compaction_friction")
-        else:
-            seated = Seated(**seated["record"])
-            progress.phase("seat: resumed from its checkpoint")
-
-        calibration = _load_record(state, "calibration") if resume else None
-        if calibration is None:
-            calibration = oed.calibrate(seated)
-            progress.phase(f"calibrate: m_v = {calibration.m_v_m2_n * 1e6:.5f} m2/MN, C_s = "
-                         f"{calibration.c_s_m2_n * 1e6:.5f} m2/MN, B = {calibration.b_value:.5f} "
-                         f"(1D {calibration.b_value_1d:.5f})")
-        else:
-            calibration = Calibration(**calibration)
-            progress.phase("calibrate: resumed from its checkpoint")
-
-        undrained = _load_record(state, "undrained") if resume else None
-        resumed = undrained is not None  # the engine does not hold the wet state
-        if undrained is None:
-            undrained = oed.undrained(seated, calibration)
-            progress.phase(f"undrained: K_w = {undrained.k_w_undrained_n_m:.4g} N/m "
-                         f"({undrained.k_w_undrained_n_m / oed.k_ball:.1f} K_ball), u/increment = "
-                         f"{undrained.u_measured_pa / undrained.increment_pa:.5f} in {undrained.iterations} iterations")
-        else:
-            undrained = Undrained(**undrained["record"])
-            progress.phase("undrained: resumed from its checkpoint")
-
-        stages: list[Stage] = []
-        times = scene.dissipation.times_s
-        while resume and len(stages) < len(times):
-            rec = _load_record(state, f"stage_{len(stages) + 1:03d}")
-            if rec is None:
-                break
-            data = rec["record"]
-            data["layers"] = [Layer(**l) for l in data["layers"]]
-            stages.append(Stage(**data))
-        # Every stage starts from the restart of the one before, read back even when the
-        # engine still holds that state: a resumed run then repeats an uninterrupted one exactly.
-        if len(stages) < len(times):
-            name = f"stage_{len(stages):03d}" if stages else "undrained"
-            if resumed:  # written by an earlier process; now, only rank 0 may have it yet
-                meta = _load_record(state, name)
-                oed.water_active, oed.k_w_max = meta["water_active"], meta["k_w_max"]
-            oed.restore(name)
-        progress.stages(len(times), len(stages))
-        for index in range(len(stages) + 1, len(times) + 1):
-            stage = oed.dissipate_stage(index, times[index - 1], undrained, calibration,
-                                        stages[-1] if stages else None)
-            stages.append(stage)
-            if index < len(times):
-                oed.restore(f"stage_{index:03d}")  # only rank 0 reads it: no race with its rename
-            worst = max((abs(l.u_ratio - l.u_target_ratio) / l.u_target_ratio for l in stage.layers
-                         if l.stop != "floor"), default=0.0)
-            flags = sum(l.stop == "best_attainable" for l in stage.layers)
-            floors = sum(l.stop == "floor" for l in stage.layers)
-            progress.advance(f"stage {index}: T_v = {stage.time_factor:.4f}, U = {stage.U_dem:.4f} "
-                             f"(Terzaghi {stage.U_terzaghi:.4f}), {stage.iterations} equilibrations, "
-                             f"worst layer {100 * worst:.2f} %"
-                             f"{f', {floors} at the floor' if floors else ''}"
-                             f"{f', {flags} best_attainable' if flags else ''}")
-        progress.phase(f"dissipate: {len(stages)} stages")
+                ctx.records[phase.name] = record
+                if not phase.stage:
+                    progress.phase(f"{phase.label}: resumed from its checkpoint")
+        progress.phase(f"dissipate: {len(ctx.stages())} stages")
         progress.close()
 
         summary = None
-        if oed.is_root:
-            summary = _report(oed, scene, out, seated, calibration, undrained, stages,
-                              time.perf_counter() - t_start, packing_s)
+        if system.is_root:
+            summary = write_report(ctx, time.perf_counter() - t_start)
             progress.log(f"done: settlement error rms {100 * summary['settlement_rms_error']:.3f} %, max "
                          f"{100 * summary['settlement_max_error']:.3f} % of s_f; wall {summary['wall_s_total']:.1f} s")
-        oed.engine.barrier()
+        system.barrier()
         return summary
     finally:
-        if oed is not None:
-            oed.engine.close()
+        if system is not None:
+            system.close()
 
 
-def _report(oed: Oedometer, scene: Scene, out: Path, seated: Seated, calibration: Calibration,
-            undrained: Undrained, stages: list[Stage], wall_s: float, packing_s: float) -> dict:
+def write_report(ctx: RunContext, wall_s: float) -> dict:
+    """The outputs from the records (rank 0): calibration.json, stages.csv, layers.csv,
+    summary.json and the plots."""
+    scene, r = ctx.scene, ctx.records
+    seated, calibration, undrained = r["seated"], r["calibrated"], r["undrained"]
+    stages = ctx.stages()
     stage_rows = pd.DataFrame([s.row() for s in stages])
-    layer_rows = pd.DataFrame([asdict(l) for s in stages for l in s.layers])
-    s_final = calibration.m_v_m2_n * undrained.u_initial_pa * undrained.height_m
+    layer_rows = pd.DataFrame([l.to_dict() for s in stages for l in s.layers])
+    s_final = undrained.s_final_m
     extra = {}
-    chain = oed.chain()
+    chain = chain_model(scene)
     if chain is not None:
-        _chain_columns(oed, chain, undrained, stage_rows, layer_rows)
+        _chain_columns(scene, chain, undrained, stage_rows, layer_rows)
         extra["chain_u_max_error"] = float((layer_rows["u_ratio"] - layer_rows["u_chain_ratio"]).abs().max())
         extra["chain_settlement_max_error"] = float(
             ((stage_rows["settlement_m"] - stage_rows["settlement_chain_m"]).abs() / s_final).max())
-    calib = {**asdict(calibration), "k_w_undrained_n_m": undrained.k_w_undrained_n_m,
+    calib = {**calibration.to_dict(), "k_w_undrained_n_m": undrained.k_w_undrained_n_m,
              "u_initial_pa": undrained.u_initial_pa, "u_undrained_pa": undrained.u_measured_pa,
              "c_v_m2_s": undrained.c_v_m2_s, "height_m": undrained.height_m,
-             "seated_porosity": seated.porosity, "scene": _scene_data(scene)}
+             "seated_porosity": seated.porosity, "scene": scene_data(scene)}
     mv_cf = calibration.m_v_closed_form_m2_n
     steps = (seated.dem_steps + calibration.dem_steps + undrained.dem_steps + int(stage_rows["dem_steps"].sum()))
-    summary = report.summarize(stage_rows, layer_rows, s_final, {
+    summary = report_files.summarize(stage_rows, layer_rows, s_final, {
         "undrained_b_error": abs(undrained.u_measured_pa / undrained.increment_pa - calibration.b_target)
         / calibration.b_target,
         "m_v_error": abs(calibration.m_v_m2_n - mv_cf) / mv_cf if mv_cf else None,
         "wall_s_total": wall_s,
-        "wall_s_packing": packing_s,  # 0 when the packing came from the cache or a checkpoint
+        "wall_s_packing": ctx.packing_s,  # 0 when the packing came from the cache or a checkpoint
         "wall_s_calibration": calibration.wall_s,
         "wall_s_undrained": undrained.wall_s,
         "wall_s_dissipation": float(stage_rows["wall_s"].sum()),
         "packing_built_s": seated.pack_s,  # when the packing was first built
         "dem_steps_total": steps,
         "n_particles": scene.n_particles,
-        "mpi_ranks": oed.engine.nprocs,
+        "mpi_ranks": ctx.system.engine.nprocs,
         **extra,
     })
-    report.write_outputs(out, calib, stage_rows, layer_rows, summary)
+    report_files.write_outputs(ctx.run.root, calib, stage_rows, layer_rows, summary)
     return summary
 
 
-def _chain_columns(oed, chain, undrained: Undrained, stage_rows: pd.DataFrame, layer_rows: pd.DataFrame):
-    """The lattice's closed form for the K_w each stage used (METHOD.md section 3)."""
-    nx, ny, nz = oed.scene.packing.lattice
+def _chain_columns(scene: Scene, chain, undrained: Undrained, stage_rows: pd.DataFrame, layer_rows: pd.DataFrame):
+    """The lattice's closed form for the K_w each stage used (docs/method.md)."""
+    nx, ny, nz = scene.packing.lattice
     w = undrained.walls_m
     column_area = (w[1] - w[0]) * (w[3] - w[2]) / (nx * ny)
     force = undrained.increment_pa * column_area
-    rows_layer = row_layers(nz, oed.scene.dissipation.layers)
+    rows_layer = row_layers(nz, scene.dissipation.layers)
     kw0 = np.full(nz, undrained.k_w_undrained_n_m)
     u0 = chain.layer_pore_pressure(kw0, force, rows_layer)
     settle, ratios = [], []

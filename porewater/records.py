@@ -1,26 +1,51 @@
-"""Typed records of a run; written once as CSV/JSON by the report step."""
+"""Typed records of a run, one per phase (and one per dissipation stage). The run directory
+writes each as state/NAME.json when its phase ends and reads it back on --resume; the
+report step writes the outputs from them."""
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
+
+
+class Record:
+    """A phase's record: plain data, JSON both ways."""
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict):
+        known = {f.name for f in fields(cls)}
+        return cls(**{k: v for k, v in data.items() if k in known})
 
 
 @dataclass
-class Seated:
+class Packed(Record):
+    """A packing as built (before the seat phase); random packings are cached as this."""
+    walls_m: list[float]  # xlo xhi ylo yhi zlo zhi
+    stress_pa: list[float]
+    porosity: float
+    pack_s: float  # wall time of the build
+    compaction_friction: float | None = None  # random packing: the mu_c it was compacted with
+    packing_trials: int = 0  # compactions the packing took
+
+
+@dataclass
+class Seated(Record):
     walls_m: list[float]  # xlo xhi ylo yhi zlo zhi
     stress_pa: list[float]
     porosity: float
     dem_steps: int
     wall_s: float
-    pack_s: float = 0.0
-    compaction_friction: float | None = None  # random packing: the mu_c that met the target
+    pack_s: float = 0.0  # when the packing was first built
+    compaction_friction: float | None = None  # random packing: the mu_c it was compacted with
     packing_trials: int = 0  # compactions the packing took
 
 
 @dataclass
-class Calibration:
-    m_v_m2_n: float
-    m_v_closed_form_m2_n: float | None
-    c_s_m2_n: float
+class Calibration(Record):
+    m_v_m2_n: float  # Eq 39
+    m_v_closed_form_m2_n: float | None  # the lattice's spring chain
+    c_s_m2_n: float  # Eq 22
     porosity: float
     b_value: float  # Eq 23 with C_s
     b_value_1d: float  # Eq 23 with m_v
@@ -30,7 +55,7 @@ class Calibration:
 
 
 @dataclass
-class Undrained:
+class Undrained(Record):
     k_w_undrained_n_m: float
     u_initial_pa: float  # B * increment, the analytic u_i
     u_measured_pa: float
@@ -42,11 +67,12 @@ class Undrained:
     iterations: int
     dem_steps: int
     wall_s: float
-    c_v_m2_s: float
+    c_v_m2_s: float  # Eq 41
+    s_final_m: float  # Eq 42
 
 
 @dataclass
-class Layer:
+class Layer(Record):
     stage: int
     time_s: float
     layer: int
@@ -61,7 +87,7 @@ class Layer:
 
 
 @dataclass
-class Stage:
+class Stage(Record):
     stage: int
     time_s: float
     time_factor: float
@@ -78,7 +104,14 @@ class Stage:
     layers: list[Layer] = field(default_factory=list)
     jacobian: list[list[float]] = field(default_factory=list)
 
+    @classmethod
+    def from_dict(cls, data: dict) -> "Stage":
+        stage = super().from_dict(data)
+        stage.layers = [Layer.from_dict(l) for l in data.get("layers", [])]
+        return stage
+
     def row(self) -> dict:
+        """stages.csv's row: everything but the layers and the solver's Jacobian."""
         d = asdict(self)
         d.pop("layers")
         d.pop("jacobian")

@@ -1,32 +1,41 @@
-"""Scene files: TOML in decks/, validated into typed, SI-unit models before any DEM step."""
+"""Scene files: TOML in decks/, validated into typed, SI-unit models before any DEM step.
+
+Every key carries a description and a unit (`run.py keys` prints them); docs/method.md
+gives the equations behind them."""
 from __future__ import annotations
 
 import tomllib
 from pathlib import Path
-from typing import Annotated, Literal
+from types import UnionType
+from typing import Annotated, Any, Literal, Union, get_args, get_origin
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 DECKS = Path(__file__).resolve().parent.parent / "decks"
-
-Positive = Annotated[float, Field(gt=0)]
-NonNegative = Annotated[float, Field(ge=0)]
 
 
 class SceneError(ValueError):
     """Bad scene input: the message names the file, the key and what is expected."""
 
 
+def key(default: Any = ..., description: str = "", unit: str = "-", **constraints) -> Any:
+    """A scene key: its default, what it is, and its unit ("-" when dimensionless)."""
+    return Field(default, description=description, json_schema_extra={"unit": unit}, **constraints)
+
+
 class _Section(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=False, frozen=True)
 
 
+Count = Annotated[int, Field(ge=1)]
+
+
 class LatticePacking(_Section):
     """Regular packing: simple-cubic lattice of touching spheres (Table 1)."""
-    kind: Literal["lattice"] = "lattice"
-    lattice: tuple[Annotated[int, Field(ge=1)], Annotated[int, Field(ge=1)], Annotated[int, Field(ge=1)]]
-    radius_m: Positive
-    density_kg_m3: Positive
+    kind: Literal["lattice"] = key("lattice", "packing kind: a simple-cubic lattice of touching spheres")
+    lattice: tuple[Count, Count, Count] = key(description="spheres along x, y and z (Table 1: 25 x 25 x 5)")
+    radius_m: float = key(description="sphere radius (Table 1)", unit="m", gt=0)
+    density_kg_m3: float = key(description="grain density (Table 1)", unit="kg/m3", gt=0)
 
     @property
     def n_particles(self) -> int:
@@ -43,19 +52,24 @@ NOMINAL_POROSITY = 0.42  # a compacted packing of equal spheres: geometry checks
 class RandomPacking(_Section):
     """Irregular packing (Table 3): random insertion, 1D compaction by the top wall with a
     reduced friction, and seating with the scene's friction; cached by its parameters
-    (runs/.packings or $POREWATER_CACHE). Give one of porosity_target (brentq finds the
-    compaction friction that meets it +/- porosity_tolerance) or compaction_friction (one
+    (runs/.packings or $POREWATER_CACHE). Give one of porosity_target (the compaction
+    friction that meets it +/- porosity_tolerance is searched) or compaction_friction (one
     compaction: the same protocol, hence the same core density, at any sample size)."""
-    kind: Literal["random"]
-    n_particles: Annotated[int, Field(ge=8)]
-    porosity_target: Annotated[float, Field(ge=0.30, le=0.55)] | None = None  # random packings of spheres
-    porosity_tolerance: Annotated[float, Field(gt=0.0, le=0.02)] = 0.002
-    compaction_friction: Annotated[float, Field(ge=0.01, le=1.0)] | None = None
-    seed: Annotated[int, Field(ge=1)] = 1
-    base_m: tuple[Positive, Positive]  # oedometer length and width
-    radius_m: Positive
-    density_kg_m3: Positive
-    insertion_porosity: Annotated[float, Field(gt=0.55, lt=0.95)] = 0.8
+    kind: Literal["random"] = key(description="packing kind: random insertion and 1D compaction (Table 3)")
+    n_particles: int = key(description="number of spheres (Table 3: 3879)", ge=8)
+    porosity_target: float | None = key(
+        None, "porosity after seating (Eqs 45-52) that the compaction friction is searched for", ge=0.30, le=0.55)
+    porosity_tolerance: float = key(0.002, "accepted |porosity - porosity_target|", gt=0.0, le=0.02)
+    compaction_friction: float | None = key(
+        None, "contact friction during the 1D compaction, instead of a porosity target (at most "
+        "contact.friction)", ge=0.01, le=1.0)
+    seed: int = key(1, "random seed of the insertion", ge=1)
+    base_m: tuple[Annotated[float, Field(gt=0)], Annotated[float, Field(gt=0)]] = key(
+        description="oedometer length and width (Table 3: 75 x 75 mm)", unit="m")
+    radius_m: float = key(description="sphere radius (Table 3)", unit="m", gt=0)
+    density_kg_m3: float = key(description="grain density (Table 3)", unit="kg/m3", gt=0)
+    insertion_porosity: float = key(0.8, "porosity of the box the spheres are first inserted into (raise it "
+                                    "when not all spheres fit)", gt=0.55, lt=0.95)
 
     @property
     def height_estimate_m(self) -> float:
@@ -81,38 +95,59 @@ class RandomPacking(_Section):
 
 
 class Contact(_Section):
-    ball_normal_stiffness_n_m: Positive
-    ball_stiffness_ratio: Positive = 1.0  # K_n / K_s of a ball (Tables 1, 3)
-    wall_normal_stiffness_n_m: Positive
-    wall_stiffness_ratio: Positive = 1.0  # walls are frictionless: recorded, not used
-    friction: NonNegative = 0.5
-    wall_water: Literal["rigid", "series"] = "rigid"  # METHOD.md section 1
+    ball_normal_stiffness_n_m: float = key(
+        description="a ball's normal stiffness K_ball, as PFC gives it (Tables 1, 3); a ball-ball contact has "
+        "K_ball/2", unit="N/m", gt=0)
+    ball_stiffness_ratio: float = key(1.0, "K_n / K_s of a ball (Tables 1, 3)", gt=0)
+    wall_normal_stiffness_n_m: float = key(
+        description="a wall's normal stiffness K_wall (Tables 1, 3); a ball-wall contact has K_ball K_wall / "
+        "(K_ball + K_wall)", unit="N/m", gt=0)
+    wall_stiffness_ratio: float = key(1.0, "K_n / K_s of a wall (Tables 1, 3): recorded, not used (the walls "
+                                      "are frictionless)", gt=0)
+    friction: float = key(0.5, "ball-ball Coulomb friction coefficient (Tables 1, 3)", ge=0)
+    wall_water: Literal["rigid", "series"] = key(
+        "rigid", "water stiffness of a ball-wall contact: rigid (K_w) or series (Eq 18 with K_wall; cannot "
+        "reach Table 2's B, docs/method.md)")
 
 
 class Load(_Section):
-    seating_stress_pa: Positive
-    stress_increment_pa: Positive
-    gravity_m_s2: NonNegative = 0.0
-    # Undrained target B: "eq23" (Eq 23 with C_s), "1d" (Eq 23 with m_v) or a number.
-    b_value: Literal["eq23", "1d"] | Annotated[float, Field(gt=0, lt=1)] = "eq23"
+    seating_stress_pa: float = key(description="isotropic seating stress on all walls, dry (paper: 10 kPa)",
+                                   unit="Pa", gt=0)
+    stress_increment_pa: float = key(description="vertical total-stress increment of the undrained loading "
+                                     "(paper: 0.1 MPa)", unit="Pa", gt=0)
+    gravity_m_s2: float = key(0.0, "gravitational acceleration (Tables 1, 3: 9.8); 0 leaves gravity out",
+                              unit="m/s2", ge=0)
+    b_value: Literal["eq23", "1d"] | Annotated[float, Field(gt=0, lt=1)] = key(
+        "eq23", "undrained target B: eq23 (Eq 23 with C_s), 1d (Eq 23 with m_v) or a number")
 
 
 class Fluid(_Section):
-    permeability_m_s: Positive
-    water_compressibility_m2_n: Positive
-    water_unit_weight_n_m3: Positive
+    permeability_m_s: float = key(description="hydraulic conductivity k (Tables 2, 4)", unit="m/s", gt=0)
+    water_compressibility_m2_n: float = key(description="compressibility of water C_w (Tables 1, 3)",
+                                            unit="m2/N", gt=0)
+    water_unit_weight_n_m3: float = key(description="unit weight of water gamma_w (Tables 2, 4)",
+                                        unit="N/m3", gt=0)
 
 
 class Dissipation(_Section):
-    layers: Annotated[int, Field(ge=1)]
-    times_s: list[Positive] = Field(min_length=1)
-    pore_pressure_measure: Literal["vertical", "mean"] = "vertical"
-    tolerance: Annotated[float, Field(gt=0, lt=1)] = 0.005  # Eq 38
-    absolute_floor: Annotated[float, Field(gt=0, lt=1)] = 5e-4  # |u/u0 - alpha| once alpha is small
-    max_iterations: Annotated[int, Field(ge=1)] = 16
-    stall_iterations: Annotated[int, Field(ge=1)] = 2  # no 3 % improvement this often: best_attainable
-    solver: Literal["broyden", "bisection"] = "broyden"
-    trial_start: Literal["stage", "previous_trial"] = "previous_trial"  # "stage": frictional packings
+    layers: int = key(description="layers of equal thickness, layer 1 at the drained top (Figs 12, 17)", ge=1)
+    times_s: list[Annotated[float, Field(gt=0)]] = key(description="stage times after the undrained loading",
+                                                       unit="s", min_length=1)
+    pore_pressure_measure: Literal["vertical", "mean"] = key(
+        "vertical", "layer pore pressure from the water stress (Eq 36): its zz component or a third of its "
+        "trace (Eq 17)")
+    tolerance: float = key(0.005, "relative layer tolerance |u/u0 - alpha| <= tolerance alpha (Eq 38)",
+                           gt=0, lt=1)
+    absolute_floor: float = key(5e-4, "absolute layer tolerance |u/u0 - alpha| <= floor, for targets alpha "
+                                "near zero", gt=0, lt=1)
+    max_iterations: int = key(16, "most DEM equilibrations of one stage's layer solve", ge=1)
+    stall_iterations: int = key(2, "trials without a 3 % better residual before the layer solver gives up "
+                                "(best_attainable)", ge=1)
+    solver: Literal["broyden", "bisection"] = key(
+        "broyden", "layer solver: broyden (all layers together) or bisection (the paper's Eqs 37-38)")
+    trial_start: Literal["stage", "previous_trial"] = key(
+        "previous_trial", "where each solver trial starts: the stage's state (frictional packings) or the "
+        "previous trial")
 
     @model_validator(mode="after")
     def _increasing(self):
@@ -122,45 +157,48 @@ class Dissipation(_Section):
 
 
 class Undrained(_Section):
-    tolerance: Annotated[float, Field(gt=0, lt=0.05)] = 5e-4  # |u/increment - B| / B
-    max_iterations: Annotated[int, Field(ge=1)] = 10
+    tolerance: float = key(5e-4, "relative tolerance |u/increment - B| / B of the undrained K_w iteration",
+                           gt=0, lt=0.05)
+    max_iterations: int = key(10, "most K_w iterations of the undrained phase", ge=1)
 
 
 class Dem(_Section):
-    timestep_safety: Annotated[float, Field(gt=0, le=1)] = 0.6
-    timestep_s: Positive | None = None  # a fixed step instead; above the stable limit: error
-    local_damping: Annotated[float, Field(ge=0, lt=1)] = 0.7  # fix damping/cundall
-    unbalanced_ratio: Positive = 1e-4  # mean unbalanced / mean contact force
-    servo_tolerance: Positive = 2e-4  # |sigma - target| / target on servo walls
-    servo_gain: Annotated[float, Field(gt=0, le=1)] = 0.5  # PFC servo factor a
-    check_every: Annotated[int, Field(ge=1)] = 25
-    max_steps: Annotated[int, Field(ge=1)] = 200_000
-    neighbor_skin_fraction: Positive = 0.1  # of the radius
-    # Pseudo-static stages (METHOD.md s.5): with true a wet particle's mass grows with its
-    # contact stiffness and the time step stays the dry one (gravity keeps the true weight);
-    # false (default, fewer steps on the loose scene: see README) keeps true masses and the
-    # step follows the stiffest water contact.
-    density_scaling: bool = False
+    timestep_safety: float = key(0.6, "time step as a fraction of the stiffest contact's sqrt(m/k)", gt=0, le=1)
+    timestep_s: float | None = key(None, "a fixed time step instead (above the stable limit: an error)",
+                                   unit="s", gt=0)
+    local_damping: float = key(0.7, "Cundall local damping coefficient (fix damping/cundall)", ge=0, lt=1)
+    unbalanced_ratio: float = key(1e-4, "equilibrium: mean unbalanced force over mean wall contact force "
+                                  "below this", gt=0)
+    servo_tolerance: float = key(2e-4, "equilibrium: |sigma - target| / target on every servoed wall below "
+                                 "this", gt=0)
+    servo_gain: float = key(0.5, "PFC servo factor a in G = a A / (k_c N_c dt)", gt=0, le=1)
+    check_every: int = key(25, "steps between equilibrium checks (and unbalanced-force tallies)", ge=1)
+    max_steps: int = key(200_000, "most DEM steps of one equilibration; more is an error naming the stage",
+                         ge=1)
+    neighbor_skin_fraction: float = key(0.1, "neighbour-list skin as a fraction of the radius", gt=0)
+    # Pseudo-static stages: masses only change the path to equilibrium (docs/method.md).
+    density_scaling: bool = key(False, "scale a wet particle's mass with its water stiffness, "
+                                "m (1 + 2 K_w / K_ball), so the time step stays the dry one")
 
 
 class Output(_Section):
-    dump: bool = True
+    dump: bool = key(True, "write a LAMMPS dump of every particle at the end of each stage (OVITO opens it)")
 
 
 Packing = Annotated[LatticePacking | RandomPacking, Field(discriminator="kind")]
 
 
 class Scene(_Section):
-    name: str
-    description: str = ""
-    packing: Packing
-    contact: Contact
-    load: Load
-    fluid: Fluid
-    dissipation: Dissipation
-    undrained: Undrained = Undrained()
-    dem: Dem = Dem()
-    output: Output = Output()
+    name: str = key(description="scene name (default: the file's stem)")
+    description: str = key("", "what the scene is")
+    packing: Packing = key(description="the sample")
+    contact: Contact = key(description="contact law")
+    load: Load = key(description="loading")
+    fluid: Fluid = key(description="pore water")
+    dissipation: Dissipation = key(description="consolidation stages")
+    undrained: Undrained = key(Undrained(), "undrained phase")
+    dem: Dem = key(Dem(), "DEM numerics")
+    output: Output = key(Output(), "outputs")
 
     @model_validator(mode="after")
     def _geometry(self):
@@ -178,6 +216,47 @@ class Scene(_Section):
         return self.packing.n_particles
 
 
+def scene_keys() -> list[dict]:
+    """Every scene key: dotted name, the packing kind it applies to, type, default, unit and
+    description (`run.py keys`)."""
+    rows = []
+
+    def walk(model: type[BaseModel], prefix: str, applies: str = "") -> None:
+        for name, field in model.model_fields.items():
+            if model is Scene and name == "packing":
+                for kind in (LatticePacking, RandomPacking):
+                    walk(kind, "packing.", get_args(kind.model_fields["kind"].annotation)[0])
+                continue
+            sub = field.annotation
+            if isinstance(sub, type) and issubclass(sub, BaseModel):
+                walk(sub, f"{prefix}{name}.")
+                continue
+            extra = field.json_schema_extra or {}
+            rows.append({"key": prefix + name, "packing": applies,
+                         "type": _type_name(sub),
+                         "default": "(required)" if field.is_required() else field.default,
+                         "unit": extra.get("unit", "-"), "description": field.description or ""})
+
+    walk(Scene, "")
+    return rows
+
+
+def _type_name(annotation) -> str:
+    """A key's type as a reader of a scene file writes it: float, "rigid" | "series", [int, int, int]."""
+    origin, args = get_origin(annotation), get_args(annotation)
+    if origin is Annotated:
+        return _type_name(args[0])
+    if origin is Literal:
+        return " | ".join(f'"{a}"' for a in args)
+    if origin in (Union, UnionType):
+        return " | ".join("none" if a is type(None) else _type_name(a) for a in args)
+    if origin is tuple:
+        return "[" + ", ".join(_type_name(a) for a in args) + "]"
+    if origin is list:
+        return f"[{_type_name(args[0])}, ...]"
+    return getattr(annotation, "__name__", str(annotation))
+
+
 def _set_key(data: dict, dotted: str, value) -> None:
     *path, last = dotted.split(".")
     node = data
@@ -192,12 +271,17 @@ def parse_override(text: str) -> tuple[str, object]:
     """KEY=VALUE with VALUE in TOML syntax (a bare word is taken as a string)."""
     if "=" not in text:
         raise SceneError(f"--set {text!r}: expected KEY=VALUE")
-    key, raw = (s.strip() for s in text.split("=", 1))
+    key_name, raw = (s.strip() for s in text.split("=", 1))
     try:
         value = tomllib.loads(f"v = {raw}")["v"]
     except tomllib.TOMLDecodeError:
         value = raw
-    return key, value
+    return key_name, value
+
+
+def scene_names() -> list[str]:
+    """The scenes in decks/."""
+    return sorted(p.stem for p in DECKS.glob("*.toml"))
 
 
 def resolve_path(scene: str) -> Path:
@@ -208,8 +292,7 @@ def resolve_path(scene: str) -> Path:
         return candidate
     named = DECKS / f"{scene}.toml"
     if not named.exists():
-        known = ", ".join(sorted(p.stem for p in DECKS.glob("*.toml")))
-        raise SceneError(f"no scene named {scene!r} in decks/ (known: {known})")
+        raise SceneError(f"no scene named {scene!r} in decks/ (known: {', '.join(scene_names())})")
     return named
 
 
@@ -219,13 +302,13 @@ def _format_errors(path: Path, error: ValidationError) -> str:
         loc = list(item["loc"])
         if loc[:1] == ["packing"] and loc[1:2] in (["lattice"], ["random"]):
             del loc[1]  # pydantic names the packing kind it tried: not a key of the file
-        key = ".".join(str(p) for p in loc) or "(scene)"
+        name = ".".join(str(p) for p in loc) or "(scene)"
         if item["type"] == "extra_forbidden":
-            lines.append(f"  {key}: unknown key")
+            lines.append(f"  {name}: unknown key")
         elif item["type"] == "missing":
-            lines.append(f"  {key}: missing value")
+            lines.append(f"  {name}: missing value")
         else:
-            lines.append(f"  {key}: {item['msg']} (got {item.get('input')!r})")
+            lines.append(f"  {name}: {item['msg']} (got {item.get('input')!r})")
     return "\n".join(lines)
 
 

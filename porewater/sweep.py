@@ -11,7 +11,10 @@ from pathlib import Path
 import pandas as pd
 
 from .engine import EngineError
-from .pipeline import RunExistsError, _load_record, _same_scene, packing_cache, run_scene
+from .packing import cache_dir, is_cached
+from .pipeline import RunExistsError, run_scene
+from .records import Seated
+from .rundir import RunDirectory
 from .scene import Scene, load_scene, parse_override
 
 # one alternative per knob around the defaults (the defaults are the first run)
@@ -50,8 +53,8 @@ def same_compaction(scene: Scene, compaction_friction: float | None) -> Scene:
 
 
 def _compaction_friction(point_dir: Path) -> float | None:
-    seated = _load_record(point_dir / "state", "seated")
-    return None if seated is None else seated["record"].get("compaction_friction")
+    seated = RunDirectory(point_dir).record("seated", Seated)
+    return None if seated is None else seated.compaction_friction
 
 
 def _current(scene: Scene, dotted: str):
@@ -79,8 +82,8 @@ def _share_packing(base: Scene, scene: Scene) -> None:
     """A knob point of a random-packing scene starts from the default point's packing (its
     cache key holds the DEM knobs that shape a packing, e.g. the time step): the sweep then measures the knob on the phases that
     follow, not on a new packing. Every rank copies to its own folder and renames it."""
-    src, dst = packing_cache(base), packing_cache(scene)
-    if src is None or src == dst or dst.exists() or not (src / "packed.restart").exists():
+    src, dst = cache_dir(base), cache_dir(scene)
+    if src is None or src == dst or dst.exists() or not is_cached(base):
         return
     tmp = dst.with_name(f"{dst.name}.tmp{os.getpid()}")
     shutil.copytree(src, tmp)
@@ -115,7 +118,7 @@ def run_sweep(scene_name: str, out: Path, overrides: list[str], grid: dict | Non
         point_dir = out / label.replace("/", "_").replace("=", "_").replace(" ", "_")
         done = point_dir / "summary.json"
         if done.exists() and not force:  # each point knows whether its output exists
-            if not _same_scene(point_dir, scene):
+            if not RunDirectory(point_dir).same_scene(scene):
                 raise RunExistsError(f"sweep point {label}: {point_dir} holds a run of another scene; "
                                      "pass --force to rerun it")
             summary = json.loads(done.read_text())

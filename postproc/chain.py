@@ -21,18 +21,17 @@ def _series(a, b):
 class Chain:
     rows: int
     radius_m: float
-    ball_stiffness_n_m: float
-    wall_stiffness_n_m: float
+    ball_ball_n_m: float  # solid contact stiffnesses (porewater.contacts derives them)
+    ball_wall_n_m: float
     seating_force_n: float  # per column, at the top wall
     ball_weight_n: float = 0.0  # m g per ball (0 without gravity)
-    wall_water: str = "rigid"
+    wall_water_series_n_m: float | None = None  # K_wall for Eq 18's series water at a wall; None: rigid
 
     @property
     def solid_stiffness(self) -> np.ndarray:
         """Contact k = 0 (top wall) .. rows (bottom wall)."""
-        k = np.full(self.rows + 1, 0.5 * self.ball_stiffness_n_m)
-        kb, kw = self.ball_stiffness_n_m, self.wall_stiffness_n_m
-        k[0] = k[-1] = kb * kw / (kb + kw)
+        k = np.full(self.rows + 1, self.ball_ball_n_m)
+        k[0] = k[-1] = self.ball_wall_n_m
         return k
 
     def water_stiffness(self, kw_rows) -> np.ndarray:
@@ -40,7 +39,7 @@ class Chain:
         k = np.empty(self.rows + 1)
         k[1:-1] = _series(kw_rows[:-1], kw_rows[1:])
         ends = kw_rows[[0, -1]]
-        k[[0, -1]] = _series(ends, self.wall_stiffness_n_m) if self.wall_water == "series" else ends
+        k[[0, -1]] = ends if self.wall_water_series_n_m is None else _series(ends, self.wall_water_series_n_m)
         return k
 
     def seating_overlap(self) -> np.ndarray:

@@ -6,12 +6,9 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-
-from reference import jittered_packing, water_forces_and_stress  # noqa: E402
-from small import K_BALL, K_WALL, RADIUS, system  # noqa: E402
-from porewater.engine import finalize_mpi  # noqa: E402
+from porewater.engine import finalize_mpi
+from reference import jittered_packing, water_forces_and_stress  # tests/ is the script's own folder
+from small import K_BALL, K_WALL, RADIUS, system
 
 N_SIDE = 5
 span = N_SIDE * 2 * RADIUS * 0.995

@@ -5,6 +5,7 @@ import pytest
 from postproc.chain import Chain, row_layers
 
 KB, KWALL = 1.4e5, 7e5
+K_BB, K_BW = KB / 2, KB * KWALL / (KB + KWALL)  # PFC: two springs in series at a contact
 
 
 def matrix_chain(k_contacts, force):
@@ -31,7 +32,7 @@ def matrix_chain(k_contacts, force):
 def test_compressions_match_stiffness_matrix(mode):
     rng = np.random.default_rng(0)
     rows = 6
-    chain = Chain(rows, 1.5e-3, KB, KWALL, 0.09, 0.0, mode)
+    chain = Chain(rows, 1.5e-3, K_BB, K_BW, 0.09, 0.0, KWALL if mode == "series" else None)
     kw = rng.uniform(0, 5e7, rows)
     kw[2] = 0.0
     solid = np.array([KB * KWALL / (KB + KWALL)] + [KB / 2] * (rows - 1) + [KB * KWALL / (KB + KWALL)])
@@ -44,12 +45,12 @@ def test_compressions_match_stiffness_matrix(mode):
 
 
 def test_drained_m_v_table_1():
-    assert Chain(5, 1.5e-3, KB, KWALL, 0.09).drained_m_v() == pytest.approx(0.04457e-6, rel=2e-4)
+    assert Chain(5, 1.5e-3, K_BB, K_BW, 0.09).drained_m_v() == pytest.approx(0.04457e-6, rel=2e-4)
 
 
 def test_uniform_water_row_pressures():
     """With uniform K_w and no wall effect the interior rows' water share is K_w/(K_w+K_b)."""
-    chain = Chain(5, 1.5e-3, KB, KWALL, 0.09)
+    chain = Chain(5, 1.5e-3, K_BB, K_BW, 0.09)
     kw = 264 * KB
     st = chain.state(np.full(5, kw), 0.9)
     share = st["water_force_n"][2] / 0.9

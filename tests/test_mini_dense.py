@@ -13,6 +13,8 @@ from porewater.scene import DECKS, load_scene
 from postproc import porosity as porosity_mod
 from test_mini_loose import terzaghi_u
 
+pytestmark = pytest.mark.slow  # end-to-end runs (make test-fast leaves them out)
+
 ROOT = DECKS.parent
 SEEDS = (1, 2)
 
@@ -78,7 +80,8 @@ def test_b_from_calibration(run):
     und = json.loads((run["out"] / "state" / "undrained.json").read_text())["record"]
     # the water carries B of the increment, both in the mean measure (Eq 17)
     assert und["u_measured_pa"] / und["increment_pa"] == pytest.approx(b, rel=s.undrained.tolerance)
-    assert 0.0 < cal["m_v_m2_n"] < cal["c_s_m2_n"] * 3
+    # an elastic isotropic skeleton: m_v / C_s = (1 + nu) / (3 (1 - nu)), in [1/3, 1) for 0 <= nu < 1/2
+    assert cal["c_s_m2_n"] / 3 <= cal["m_v_m2_n"] < cal["c_s_m2_n"]
 
 
 def test_every_layer_meets_its_criterion(run):

@@ -11,6 +11,8 @@ import pytest
 from porewater.scene import DECKS, load_scene
 from test_chain import matrix_chain
 
+pytestmark = pytest.mark.slow  # end-to-end runs (make test-fast leaves them out)
+
 ROOT = DECKS.parent
 STAGE_COLUMNS = "stage,time_s,time_factor,settlement_m,settlement_terzaghi_m,U_dem,U_terzaghi,iterations,dem_steps,wall_s"
 LAYER_COLUMNS = "stage,time_s,layer,z_bottom_m,z_top_m,u_target_ratio,u_ratio,u_pa,beta,k_w_n_m,stop"

@@ -12,7 +12,7 @@ KW0 = 600 * KB
 
 
 def make_problem(rows=5, layers=5):
-    chain = Chain(rows, 1.5e-3, KB, 7e5, 0.09)
+    chain = Chain(rows, 1.5e-3, KB / 2, KB * 7e5 / (KB + 7e5), 0.09)
     rl = row_layers(rows, layers)
     u0 = chain.layer_pore_pressure(np.full(rows, KW0), 0.9, rl)
     calls = []

@@ -24,6 +24,7 @@ def run_mini(tmp_path, name, *sets):
             pd.read_csv(out / "stages.csv"), pd.read_csv(out / "layers.csv"))
 
 
+@pytest.mark.slow
 def test_b_0_9999_water_1e4_times_stiffer_and_the_step_shrinks(tmp_path):
     """B = 0.9999: K_w about 1e4 K_ball. Without density scaling the time step must follow
     the stiffest (water) contact: dt = safety sqrt(m_eff / k_total)."""
@@ -44,6 +45,7 @@ def test_b_0_9999_water_1e4_times_stiffer_and_the_step_shrinks(tmp_path):
     assert summary["settlement_max_error_tv_ge_0_2"] <= 6e-3
 
 
+@pytest.mark.slow
 def test_late_stage_below_the_floor_drains_cleanly(tmp_path):
     """alpha below 1e-3 everywhere: the absolute floor stops the iteration, K_w goes to ~0,
     and the settlement reaches s_f."""
@@ -55,6 +57,7 @@ def test_late_stage_below_the_floor_drains_cleanly(tmp_path):
     assert stages["iterations"].iloc[0] <= 6
 
 
+@pytest.mark.slow
 def test_gravity_changes_only_its_own_share(tmp_path):
     """Increments are linear in the lattice: with and without gravity the settlements agree
     to far better than gravity's 0.2 % share of the load, and m_v is unchanged."""
@@ -86,8 +89,8 @@ def test_water_stiffness_jump_by_1e3_ends_on_the_closed_form():
     e.command("fix_modify walls fixed all", f"fix_modify walls servo zhi {seat}", f"fix_modify walls servo_tolerance {tol}")
     e.run_to_equilibrium("seat", 200000)
     e.command("activate_water", f"fix_modify walls servo zhi {seat + increment}")
-    chain = Chain(rows, RADIUS, K_BALL, K_WALL, seat * d**2)
     k_bw = K_BALL * K_WALL / (K_BALL + K_WALL)
+    chain = Chain(rows, RADIUS, K_BALL / 2, k_bw, seat * d**2)
     for k_w in (10 * K_BALL, 1e4 * K_BALL, 10 * K_BALL):  # up by 1e3, then down by 1e3
         set_by_id(e, "d_kw", np.full(len(grid), k_w))
         dt = 0.6 * critical_timestep(MASS, 0.5 * K_BALL + 0.5 * k_w, k_bw + k_w, 0.5 * K_BALL)

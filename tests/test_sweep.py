@@ -3,6 +3,7 @@ import subprocess
 import sys
 
 import pandas as pd
+import pytest
 
 from porewater.scene import DECKS
 from porewater.sweep import pareto
@@ -15,6 +16,7 @@ def test_pareto_by_hand():
     assert pareto(f).tolist() == [True, True, False, False]
 
 
+@pytest.mark.slow
 def test_sweep_on_the_mini_scene(tmp_path):
     args = [sys.executable, str(ROOT / "run.py"), "sweep", "mini_loose", "--out", str(tmp_path),
             "--grid", "dissipation.solver=bisection", "--set", "dissipation.times_s=[200,3000]"]
@@ -27,13 +29,18 @@ def test_sweep_on_the_mini_scene(tmp_path):
     assert frame["point"].tolist() == ["default", "dissipation.solver=bisection"]
     assert frame["solver"].tolist() == ["broyden", "bisection"]
     assert (frame["wall_s"] > 0).all() and (frame["dem_steps"] > 0).all()
-    assert frame["pareto"].tolist() == pareto(frame).tolist()
+    # the front by its definition: no other point both faster and at least as accurate
+    for i, p in frame.iterrows():
+        others = frame.drop(index=i)
+        dominated = ((others["wall_s"] <= p["wall_s"]) & (others["settlement_rms_error"] <= p["settlement_rms_error"])).any()
+        assert p["pareto"] == (not dominated)
     assert (tmp_path / "pareto.png").stat().st_size > 10_000
     again = subprocess.run(args, capture_output=True, text=True, timeout=120)  # finished points are reused
     assert again.returncode == 0
     assert pd.read_csv(tmp_path / "sweep.csv")["wall_s"].tolist() == frame["wall_s"].tolist()
 
 
+@pytest.mark.slow
 def test_a_failing_point_is_recorded_and_the_sweep_goes_on(tmp_path):
     args = [sys.executable, str(ROOT / "run.py"), "sweep", "mini_loose", "--out", str(tmp_path),
             "--grid", "dem.timestep_s=1e-4", "--set", "dissipation.times_s=[200,3000]"]

@@ -1,0 +1,276 @@
+"""The LAMMPS system of one scene and all its engine-side state: the styles, checkpoints
+with their own metadata, the water stiffness, the time step, the masses, the walls and the
+measures. The phases (porewater.phases) drive it; nothing else sets its state."""
+from __future__ import annotations
+
+import json
+import math
+import shutil
+from pathlib import Path
+
+import numpy as np
+
+from postproc import porosity as porosity_mod
+from postproc.chain import Chain
+from postproc.report import write_json
+
+from .contacts import ContactStiffness
+from .engine import WALLS, Engine, EngineError
+from .scene import Scene
+
+
+def chain_model(scene: Scene) -> Chain | None:
+    """The regular lattice's spring-chain closed form (docs/method.md); None for other packings."""
+    if scene.packing.kind != "lattice":
+        return None
+    k = ContactStiffness.of_scene(scene)
+    p = scene.packing
+    mass = p.density_kg_m3 * 4.0 / 3.0 * math.pi * p.radius_m**3
+    return Chain(p.lattice[2], p.radius_m, k.ball_ball_n_m, k.ball_wall_n_m,
+                 scene.load.seating_stress_pa * (2 * p.radius_m) ** 2, mass * scene.load.gravity_m_s2,
+                 k.wall_n_m if k.wall_water == "series" else None)
+
+
+class OedometerSystem:
+    """One scene's LAMMPS system. Checkpoints go to state_dir (rank 0 writes)."""
+
+    def __init__(self, scene: Scene, state_dir: Path, log_file: Path | None = None):
+        self.scene = scene
+        self.state_dir = Path(state_dir)
+        self.engine = Engine(log_file=log_file)
+        self.is_root = self.engine.rank == 0
+        p = scene.packing
+        self.stiffness = ContactStiffness.of_scene(scene)
+        self.radius_m = p.radius_m
+        self.diameter_m = 2 * p.radius_m
+        self.particle_volume_m3 = 4.0 / 3.0 * math.pi * p.radius_m**3
+        self.particle_mass_kg = p.density_kg_m3 * self.particle_volume_m3
+        self.water_active = False
+        self.k_w_max = 0.0
+        self.dt = None
+        self._written: dict[str, dict] = {}  # metadata of the checkpoints this process wrote
+
+    def close(self) -> None:
+        self.engine.close()
+
+    def barrier(self) -> None:
+        self.engine.barrier()
+
+    @property
+    def phase(self) -> str:
+        return self.engine.phase
+
+    @phase.setter
+    def phase(self, label: str) -> None:
+        self.engine.phase = label
+
+    # --- building ---------------------------------------------------------------------
+    def initial_walls(self) -> list[float]:
+        """The oedometer before seating: the lattice's own span, or the random packing's
+        insertion box."""
+        p, d = self.scene.packing, self.diameter_m
+        if p.kind == "lattice":
+            nx, ny, nz = p.lattice
+            return [0.0, nx * d, 0.0, ny * d, 0.0, nz * d]
+        solids = p.n_particles * self.particle_volume_m3
+        height = solids / (1.0 - p.insertion_porosity) / (p.base_m[0] * p.base_m[1])
+        return [0.0, p.base_m[0], 0.0, p.base_m[1], 0.0, height]
+
+    def create_box(self, walls) -> None:
+        """The simulation box, two diameters larger than the walls so servoed walls have room."""
+        margin = 2 * self.diameter_m
+        box = {f"box_{s}_{a}": walls[2 * i + (s == "hi")] + (margin if s == "hi" else -margin)
+               for i, a in enumerate("xyz") for s in ("lo", "hi")}
+        self.engine.fragment("system", newton="on", **box)
+
+    def set_contacts(self, friction: float) -> None:
+        k = self.stiffness
+        self.engine.fragment("contacts", water_state="active" if self.water_active else "",
+                             kn_contact=k.ball_ball_n_m, kt_contact=k.tangential_n_m, friction=friction,
+                             skin_m=self.scene.dem.neighbor_skin_fraction * self.radius_m)
+
+    def define_styles(self, walls, friction: float | None = None) -> None:
+        """Everything after atoms and box: the same on a fresh build and on a restore."""
+        e, s = self.engine, self.scene
+        e.fragment("water_properties")
+        self.set_contacts(s.contact.friction if friction is None else friction)
+        if s.load.gravity_m_s2 > 0:  # a scene without gravity gets no gravity fix
+            e.fragment("gravity", gravity_m_s2=s.load.gravity_m_s2, density_kg_m3=s.packing.density_kg_m3)
+        e.fragment("walls", **dict(zip(WALLS, walls)), kn_contact=self.stiffness.ball_wall_n_m,
+                   wall_water=self.stiffness.wall_water_option(), gain=s.dem.servo_gain,
+                   vmax=1e-3 * self.radius_m / self.timestep(0.0),
+                   servo_tolerance=s.dem.servo_tolerance, check_every=s.dem.check_every)
+        e.fragment("integrate", damping=s.dem.local_damping)
+        e.fragment("equilibrium_criterion", unbalanced_ratio=s.dem.unbalanced_ratio,
+                   servo_tolerance=s.dem.servo_tolerance)
+        e.fragment("equilibrium", check_every=s.dem.check_every)
+        e.fragment("measures")
+        if self.water_active:
+            e.fragment("layers")
+        self.set_timestep()
+
+    def set_equilibrium_criterion(self, unbalanced_ratio: float, servo_tolerance: float) -> None:
+        self.engine.command("variable equilibrium delete")
+        self.engine.fragment("equilibrium_criterion", unbalanced_ratio=unbalanced_ratio,
+                             servo_tolerance=servo_tolerance)
+
+    # --- checkpoints --------------------------------------------------------------------
+    def checkpoint(self, name: str) -> None:
+        """The LAMMPS state (NAME.restart) and the engine-side state that the restart does
+        not hold (NAME.system.json), each written atomically by rank 0."""
+        self.state_dir.mkdir(parents=True, exist_ok=True)
+        tmp = self.state_dir / f"{name}.restart.tmp"
+        self.engine.command(f"write_restart {tmp}")
+        meta = {"water_active": self.water_active, "k_w_max": self.k_w_max}
+        self._written[name] = meta
+        if self.is_root:
+            tmp.replace(self.state_dir / f"{name}.restart")
+            write_json(self.state_dir / f"{name}.system.json", meta)
+
+    def export_checkpoint(self, name: str, directory: Path) -> None:
+        """Copy checkpoint NAME (written by this process) to another directory (rank 0)."""
+        if self.is_root:
+            Path(directory).mkdir(parents=True, exist_ok=True)
+            for suffix in (".restart", ".system.json"):
+                shutil.copyfile(self.state_dir / f"{name}{suffix}", Path(directory) / f"{name}{suffix}")
+
+    def import_checkpoint(self, name: str, directory: Path) -> None:
+        """Take checkpoint NAME from another directory (a cache an earlier process wrote):
+        rank 0 copies it into state_dir, every rank reads its metadata from there."""
+        self._written[name] = json.loads((Path(directory) / f"{name}.system.json").read_text())
+        if self.is_root:
+            self.state_dir.mkdir(parents=True, exist_ok=True)
+            for suffix in (".restart", ".system.json"):
+                shutil.copyfile(Path(directory) / f"{name}{suffix}", self.state_dir / f"{name}{suffix}")
+
+    def restore(self, name: str) -> None:
+        """Back to checkpoint NAME. Its metadata come from memory when this process wrote it
+        (rank 0 may not have renamed the file yet), else from the file an earlier process wrote."""
+        meta = self._written.get(name)
+        if meta is None:
+            meta = json.loads((self.state_dir / f"{name}.system.json").read_text())
+        self.water_active, self.k_w_max = meta["water_active"], meta["k_w_max"]
+        e = self.engine
+        e.phase = f"restore {name}"
+        e.command("clear", "units si", "atom_style sphere", "newton on",
+                  f"read_restart {self.state_dir / (name + '.restart')}", "comm_modify vel yes")
+        self.define_styles(self.initial_walls())  # wall positions come back from the restart
+        e.command("adopt_contact_history")  # else the tangential forces restart from zero
+
+    # --- time step, water stiffness, masses --------------------------------------------
+    def timestep(self, k_w_max: float, safety: float | None = None) -> float:
+        """dt = safety * min sqrt(m_eff / k_total), water included (docs/method.md)."""
+        dt = self.stiffness.critical_timestep(self.particle_mass_kg, k_w_max)
+        return (self.scene.dem.timestep_safety if safety is None else safety) * dt
+
+    def set_timestep(self) -> None:
+        """Follows the stiffest contact whenever K_w changes (density scaling keeps it dry)."""
+        k_w = 0.0 if self.scene.dem.density_scaling else self.k_w_max
+        fixed = self.scene.dem.timestep_s
+        if fixed is None:
+            self.dt = self.timestep(k_w)
+        else:
+            limit = self.timestep(k_w, safety=1.0)
+            if fixed > limit:
+                raise EngineError(f"[{self.engine.phase}] dem.timestep_s = {fixed:.4g} s is above the stable "
+                                  f"limit {limit:.4g} s of the stiffest contact (K_w max {self.k_w_max:.4g} N/m)")
+            self.dt = fixed
+        self.engine.command(f"timestep {self.dt:.10g}")
+
+    def activate_water(self, walls_m) -> None:
+        """Water elements from now on: x0 recorded at this state, layers assigned."""
+        self.engine.command("activate_water")
+        self.water_active = True
+        self.assign_layers(walls_m)
+
+    def assign_layers(self, walls_m) -> None:
+        """Layer 1 next to the drained top boundary; equal thickness; by centre height."""
+        n = self.scene.dissipation.layers
+        z = self.engine.atoms("x")[:, 2]
+        depth = (walls_m[5] - z) / (walls_m[5] - walls_m[4])
+        self.engine.atoms("i_layer")[:] = np.clip((depth * n).astype(int) + 1, 1, n)
+        self.engine.fragment("layers")
+
+    def set_water_stiffness(self, k_w_layers) -> None:
+        """K_w per layer (layer 1 on top) on the local atoms; ghosts refresh on the next run."""
+        k_w_layers = np.asarray(k_w_layers, float)
+        layer = self.engine.atoms("i_layer")
+        kw = self.engine.atoms("d_kw")
+        kw[:] = np.where(layer > 0, k_w_layers[np.clip(layer - 1, 0, len(k_w_layers) - 1)], 0.0)
+        self.k_w_max = float(k_w_layers.max())
+        if self.scene.dem.density_scaling:
+            self.scale_masses()
+        self.set_timestep()
+
+    def scale_masses(self) -> None:
+        """m_i = m (1 + 2 K_w,i / K_ball): the ball-ball contact is the stiffest one a particle
+        can have (0.5 K_ball + K_w,c with K_w,c <= K_w,i, Eq 18; a wall contact moves the full
+        mass against less), so sqrt(m_eff / k) stays at or above its dry value on every contact,
+        also on those that form during the run (a rattler wets the moment it touches)."""
+        kw = self.engine.atoms("d_kw")
+        self.engine.atoms("rmass")[:] = self.particle_mass_kg * (1.0 + 2.0 * kw / self.stiffness.ball_n_m)
+
+    # --- walls and runs -----------------------------------------------------------------
+    def walls_command(self, *lines: str) -> None:
+        """fix_modify of the walls: servo WALL STRESS, fixed WALL, vmax V (docs/plugin.md)."""
+        self.engine.command(*(f"fix_modify walls {line}" for line in lines))
+
+    def equilibrate(self, label: str) -> int:
+        self.engine.phase = label
+        return self.engine.run_to_equilibrium(label, self.scene.dem.max_steps)
+
+    def load(self, label: str, axes: str, stress_pa: float) -> tuple[int, dict]:
+        """Servo the walls of `axes` to stress_pa (the base zlo stays fixed, the others of
+        the axes are servoed, every other wall is fixed); equilibrate."""
+        self.walls_command("fixed all")
+        for a in axes:
+            self.walls_command(f"servo {a}hi {stress_pa}")
+            if a != "z":
+                self.walls_command(f"servo {a}lo {stress_pa}")
+        return self.equilibrate(label), self.walls()
+
+    # --- measures -----------------------------------------------------------------------
+    def walls(self) -> dict:
+        return self.engine.walls()
+
+    def porosity(self, walls_m) -> float:
+        """Exact porosity between the walls (Eqs 45-52)."""
+        x = self.engine.gather("x", 3)
+        r = self.engine.gather("radius", 1)
+        return porosity_mod.porosity(x, r, walls_m)
+
+    def grain_volume(self) -> float:
+        return self.scene.n_particles * self.particle_volume_m3
+
+    def _in_measure(self, sums: np.ndarray) -> np.ndarray:
+        """Eq 36 sums in the scene's measure: zz (vertical) or a third of the trace (mean)."""
+        if self.scene.dissipation.pore_pressure_measure == "vertical":
+            return sums[..., 2]
+        return sums[..., :3].sum(axis=-1) / 3.0
+
+    def layer_pore_pressure(self, porosity: float) -> np.ndarray:
+        """Layer means of u_m = (1 - n) / V_m * sum (Eq 36), Pa."""
+        sums = self.engine.compute_array("layer_sums")
+        counts = sums[:, 3]
+        if np.any(counts == 0):
+            raise EngineError(f"[{self.engine.phase}] a layer holds no particle: {counts}")
+        return (1.0 - porosity) / self.particle_volume_m3 * self._in_measure(sums) / counts
+
+    def sample_pore_pressure(self, porosity: float) -> float:
+        sums = np.array(self.engine.lmp.numpy.extract_compute("sample_sums", 0, 1), copy=True)
+        return float((1.0 - porosity) / self.particle_volume_m3 * self._in_measure(sums)
+                     / self.scene.n_particles)
+
+    def stress_in_measure(self, stress_pa) -> float:
+        """Total stress from the walls in the scene's measure (axis means of wall pairs)."""
+        axes = 0.5 * (np.asarray(stress_pa)[0::2] + np.asarray(stress_pa)[1::2])
+        return float(axes[2] if self.scene.dissipation.pore_pressure_measure == "vertical" else axes.mean())
+
+    def dump(self, path: Path, porosity: float) -> None:
+        """Stage-end dump that OVITO opens as it is: per-particle K_w, u_m (Eq 36), layer."""
+        measure = self.scene.dissipation.pore_pressure_measure
+        expression = ("c_water_stress[3]" if measure == "vertical"
+                      else "(c_water_stress[1] + c_water_stress[2] + c_water_stress[3]) / 3.0")
+        self.engine.fragment("dump", measure=measure, porosity=porosity, stress_expression=expression)
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        self.engine.command(f"write_dump all custom {path} id type x y z radius d_kw v_pore_pressure i_layer")
