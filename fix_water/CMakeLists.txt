@@ -17,7 +17,7 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 add_library(fixwaterplugin MODULE
-  plugin.cpp water_property.cpp pair_water.cpp fix_oedometer.cpp
+  plugin.cpp water_property.cpp pair_water.cpp fix_oedometer.cpp fix_water_pressure.cpp
   compute_water_stress_atom.cpp activate_water.cpp adopt_contact_history.cpp)
 target_include_directories(fixwaterplugin PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${LAMMPS_PY_DIR}/include/lammps)
 target_compile_definitions(fixwaterplugin PRIVATE LAMMPS_VERSION_STRING="${LAMMPS_VERSION_STRING}")

@@ -9,10 +9,17 @@
      fix_modify ID servo WALL STRESS_PA | fixed WALL | servo_tolerance REL | vmax V | gain A
          (WALL = xlo xhi ylo yhi zlo zhi or all)
 
+   With a fix water/pressure that names this fix (walls ID), each wall also carries the
+   water load of the pore-pressure field (FixWaterPressure::wall_load): the wall forces and
+   stresses are total (contact + water), so the servo holds the total stress; the water
+   load alone is its own block of the vector. The field adds no stiffness to the servo gain
+   and no contact to the unbalanced-force ratio's denominator (the mean wall contact force).
+
    Global vector (layout: oedometer_vector.h; fix_modify energy yes adds the wall energy
-   to pe), all from the last force evaluation. Define this fix after gravity and before
-   damping: the unbalanced force is read before local damping changes it, on every N-th
-   step (check_every, as the fix halt that reads it). */
+   to pe), all from the last force evaluation. Define this fix after gravity and the
+   water/pressure field and before damping: the unbalanced force is read with every body
+   force in f and before local damping changes it, on every N-th step (check_every, as the
+   fix halt that reads it). */
 #ifdef FIX_CLASS
 #else
 
@@ -24,6 +31,8 @@
 #include "water_property.h"
 
 namespace LAMMPS_NS {
+
+class FixWaterPressure;
 
 class FixOedometer : public Fix {
  public:
@@ -43,6 +52,9 @@ class FixOedometer : public Fix {
   void restart(char *) override;
 
   void activate();    // record the wall positions the water compression is measured from
+  int is_activated() const { return activated; }
+  const double *wall_positions() const { return position; }          // now (the next forces)
+  const double *activation_positions() const { return position0; }   // at activate_water
 
   // Adds atom i's wall contacts to its water stress (Eq 36, xx yy zz ...), at the wall
   // positions of the last force evaluation.
@@ -58,9 +70,11 @@ class FixOedometer : public Fix {
   int activated;
   int check_every;
   WaterProperty water;
+  FixWaterPressure *field;    // the pore-pressure field on these walls, if any
 
   // reduced over ranks each step
-  double force[NWALL], ksum[NWALL], ncontact[NWALL];
+  double force[NWALL], ksum[NWALL], ncontact[NWALL];    // contacts only
+  double water_load[NWALL];                             // the field's load on each wall
   double energy, unbalanced_ratio, speed_max;
 
   void contact_forces(bool tally_unbalanced);
@@ -68,7 +82,8 @@ class FixOedometer : public Fix {
                     double &c) const;
   void servo_walls();
   double area(int, const double *) const;
-  double stress(int w) const { return force[w] / area(w, measured); }
+  double total_force(int w) const { return force[w] + water_load[w]; }
+  double stress(int w) const { return total_force(w) / area(w, measured); }
   double servo_error() const;
   int wall_index(const char *) const;
 };

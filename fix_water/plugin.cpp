@@ -5,12 +5,17 @@
 #include "adopt_contact_history.h"
 #include "compute_water_stress_atom.h"
 #include "fix_oedometer.h"
+#include "fix_water_pressure.h"
 #include "pair_water.h"
 
 using namespace LAMMPS_NS;
 
 static Pair *pair_water_creator(LAMMPS *lmp) { return new PairWater(lmp); }
 static Fix *fix_oedometer_creator(LAMMPS *lmp, int narg, char **arg) { return new FixOedometer(lmp, narg, arg); }
+static Fix *fix_water_pressure_creator(LAMMPS *lmp, int narg, char **arg)
+{
+  return new FixWaterPressure(lmp, narg, arg);
+}
 static Compute *compute_water_stress_creator(LAMMPS *lmp, int narg, char **arg)
 {
   return new ComputeWaterStressAtom(lmp, narg, arg);
@@ -36,6 +41,11 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   plugin.name = "oedometer";
   plugin.info = "six servo-controlled oedometer walls with water contacts";
   plugin.creator.v2 = (lammpsplugin_factory2 *) &fix_oedometer_creator;
+  (*register_plugin)(&plugin, lmp);
+
+  plugin.name = "water/pressure";
+  plugin.info = "layered pore-pressure field: interface body forces and wall loads";
+  plugin.creator.v2 = (lammpsplugin_factory2 *) &fix_water_pressure_creator;
   (*register_plugin)(&plugin, lmp);
 
   plugin.style = "compute";

@@ -1,0 +1,225 @@
+#include "fix_water_pressure.h"
+
+#include "atom.h"
+#include "comm.h"
+#include "error.h"
+#include "fix_oedometer.h"
+#include "modify.h"
+
+#include <cmath>
+#include <cstring>
+#include <mpi.h>
+
+using namespace LAMMPS_NS;
+using namespace FixConst;
+
+static inline double grain_volume(double r) { return 4.0 / 3.0 * M_PI * r * r * r; }
+
+FixWaterPressure::FixWaterPressure(LAMMPS *lmp, int narg, char **arg) :
+    Fix(lmp, narg, arg), id_walls(nullptr), walls(nullptr), nlayer(0), banded(0)
+{
+  int iarg = 3;
+  while (iarg < narg) {
+    if (iarg + 1 >= narg) error->all(FLERR, "fix water/pressure: keyword {} needs a value", arg[iarg]);
+    if (strcmp(arg[iarg], "walls") == 0) {
+      delete[] id_walls;
+      id_walls = utils::strdup(arg[iarg + 1]);
+    } else if (strcmp(arg[iarg], "layers") == 0) {
+      nlayer = utils::inumeric(FLERR, arg[iarg + 1], false, lmp);
+    } else {
+      error->all(FLERR, "fix water/pressure: unknown keyword {}", arg[iarg]);
+    }
+    iarg += 2;
+  }
+  if (!id_walls) error->all(FLERR, "fix water/pressure: walls WALLS_ID (the fix oedometer) must be given");
+  if (nlayer < 1) error->all(FLERR, "fix water/pressure: layers N must be given and >= 1");
+
+  pressure.assign(nlayer, 0.0);
+  plane.assign(nlayer - 1, 0.0);
+  band_volume.assign(nlayer - 1, 0.0);
+  band_count.assign(nlayer - 1, 0.0);
+  local_sum.assign(nlayer - 1, 0.0);
+  band_shift.assign(nlayer - 1, 0.0);
+  boundary.assign(nlayer + 1, 0.0);
+
+  vector_flag = 1;
+  size_vector = 3 * nlayer;
+  global_freq = 1;
+  extvector = 0;
+  restart_global = 1;
+}
+
+FixWaterPressure::~FixWaterPressure()
+{
+  delete[] id_walls;
+}
+
+int FixWaterPressure::setmask()
+{
+  return POST_FORCE;
+}
+
+void FixWaterPressure::init()
+{
+  if (!atom->radius_flag) error->all(FLERR, "fix water/pressure needs atom_style sphere");
+  water.find(lmp, "fix water/pressure");
+  walls = dynamic_cast<FixOedometer *>(modify->get_fix_by_id(id_walls));
+  if (!walls) error->all(FLERR, "fix water/pressure: walls {} is not a fix oedometer", id_walls);
+
+  // post_force runs in definition order: the walls must come after this fix
+  const auto &fixes = modify->get_fix_list();
+  int mine = -1, theirs = -1;
+  for (int k = 0; k < static_cast<int>(fixes.size()); k++) {
+    if (fixes[k] == this) mine = k;
+    if (fixes[k] == walls) theirs = k;
+  }
+  if (theirs < mine)
+    error->all(FLERR, "fix water/pressure {}: define it before fix oedometer {} (the walls tally the "
+               "unbalanced force and read the interfaces after this fix's post_force)", id, id_walls);
+  refuse_before_activation(pressure, walls->is_activated());
+}
+
+// A pressure needs the activation state (bands, walls' reference positions), as d_kw does.
+void FixWaterPressure::refuse_before_activation(const std::vector<double> &p, int activated) const
+{
+  if (activated) return;
+  for (double value : p)
+    if (value != 0.0)
+      error->all(FLERR, "fix water/pressure {}: a layer pressure is set but the water was never "
+                 "activated (run the activate_water command first)", id);
+}
+
+bool FixWaterPressure::in_band(int i, int k) const
+{
+  return fabs(water.x0[i][2] - plane[k]) <= atom->radius[i];
+}
+
+// The bands from x0 and the activation walls (METHOD.md s.6): the same at every setup.
+void FixWaterPressure::set_bands()
+{
+  banded = walls->is_activated();
+  int ninterface = nlayer - 1;
+  if (!banded || ninterface == 0) return;
+
+  const double *w0 = walls->activation_positions();
+  double thickness = (w0[5] - w0[4]) / nlayer;
+  for (int k = 0; k < ninterface; k++) plane[k] = w0[5] - (k + 1) * thickness;
+
+  std::vector<double> local(2 * ninterface, 0.0), total(2 * ninterface, 0.0);
+  for (int i = 0; i < atom->nlocal; i++) {
+    if (!(atom->mask[i] & groupbit)) continue;
+    for (int k = 0; k < ninterface; k++)
+      if (in_band(i, k)) {
+        local[k] += grain_volume(atom->radius[i]);
+        local[ninterface + k] += 1.0;
+      }
+  }
+  MPI_Allreduce(local.data(), total.data(), 2 * ninterface, MPI_DOUBLE, MPI_SUM, world);
+  for (int k = 0; k < ninterface; k++) {
+    band_volume[k] = total[k];
+    band_count[k] = total[ninterface + k];
+    if (band_count[k] == 0.0)
+      error->all(FLERR, "fix water/pressure {}: no grain lies within one radius of interface {} "
+                 "(z = {} at activation), which then cannot carry its pressure jump: use fewer layers",
+                 id, k + 1, plane[k]);
+  }
+}
+
+void FixWaterPressure::setup(int vflag)
+{
+  water.find(lmp, "fix water/pressure");    // x0 moves when the per-atom arrays grow
+  set_bands();
+  post_force(vflag);
+}
+
+void FixWaterPressure::post_force(int /*vflag*/)
+{
+  const double *w = walls->wall_positions();
+  int ninterface = nlayer - 1;
+  boundary[0] = w[5];
+  boundary[nlayer] = w[4];
+  if (!banded) {    // before activation: no bands and (init) no pressure
+    for (int k = 0; k < ninterface; k++) boundary[k + 1] = w[5] - (k + 1) * (w[5] - w[4]) / nlayer;
+    return;
+  }
+  if (ninterface == 0) return;
+
+  water.find(lmp, "fix water/pressure");    // as in setup
+  double **x = atom->x, **f = atom->f;
+  double area = (w[1] - w[0]) * (w[3] - w[2]);
+  for (int k = 0; k < ninterface; k++) local_sum[k] = 0.0;
+  for (int i = 0; i < atom->nlocal; i++) {
+    if (!(atom->mask[i] & groupbit)) continue;
+    double v = grain_volume(atom->radius[i]);
+    for (int k = 0; k < ninterface; k++) {
+      if (!in_band(i, k)) continue;
+      local_sum[k] += v * (x[i][2] - water.x0[i][2]);
+      // the grain's volume share of the jump's force A (p_{I+1} - p_I), +z
+      f[i][2] += area * (pressure[k + 1] - pressure[k]) * v / band_volume[k];
+    }
+  }
+  MPI_Allreduce(local_sum.data(), band_shift.data(), ninterface, MPI_DOUBLE, MPI_SUM, world);
+  for (int k = 0; k < ninterface; k++) boundary[k + 1] = plane[k] + band_shift[k] / band_volume[k];
+}
+
+double FixWaterPressure::wall_load(int w, const double *walls_at) const
+{
+  double width_x = walls_at[1] - walls_at[0];
+  double width_y = walls_at[3] - walls_at[2];
+  if (w == 5) return pressure[0] * width_x * width_y;             // zhi: the top layer
+  if (w == 4) return pressure[nlayer - 1] * width_x * width_y;    // zlo: the bottom layer
+  double width = (w < 2) ? width_y : width_x;    // an x wall spans y, a y wall spans x
+  double load = 0.0;
+  for (int layer = 0; layer < nlayer; layer++) {
+    double top = (layer == 0) ? walls_at[5] : boundary[layer];
+    double bottom = (layer == nlayer - 1) ? walls_at[4] : boundary[layer + 1];
+    load += pressure[layer] * width * (top - bottom);
+  }
+  return load;
+}
+
+int FixWaterPressure::modify_param(int narg, char **arg)
+{
+  if (strcmp(arg[0], "pressure") != 0) return 0;
+  if (narg - 1 != nlayer)
+    error->all(FLERR, "fix_modify {} pressure needs {} values (one per layer, top first), got {}", id, nlayer,
+               narg - 1);
+  std::vector<double> p(nlayer);
+  for (int layer = 0; layer < nlayer; layer++) {
+    p[layer] = utils::numeric(FLERR, arg[layer + 1], false, lmp);
+    if (!std::isfinite(p[layer])) error->all(FLERR, "fix_modify {} pressure: values must be finite", id);
+  }
+  // the walls may not be defined yet (this fix comes first): init checks again
+  auto oedometer = dynamic_cast<FixOedometer *>(modify->get_fix_by_id(id_walls));
+  if (oedometer) refuse_before_activation(p, oedometer->is_activated());
+  pressure = p;
+  return narg;
+}
+
+double FixWaterPressure::compute_vector(int n)
+{
+  if (n <= nlayer) return boundary[n];
+  if (n < 2 * nlayer) return band_count[n - nlayer - 1];
+  return pressure[n - 2 * nlayer];
+}
+
+void FixWaterPressure::write_restart(FILE *fp)
+{
+  std::vector<double> state(nlayer + 1);
+  state[0] = nlayer;
+  for (int layer = 0; layer < nlayer; layer++) state[layer + 1] = pressure[layer];
+  if (comm->me == 0) {
+    int size = static_cast<int>(state.size() * sizeof(double));
+    fwrite(&size, sizeof(int), 1, fp);
+    fwrite(state.data(), sizeof(double), state.size(), fp);
+  }
+}
+
+void FixWaterPressure::restart(char *buf)
+{
+  auto state = reinterpret_cast<double *>(buf);
+  int n = static_cast<int>(state[0]);
+  if (n != nlayer)
+    error->all(FLERR, "fix water/pressure {}: the restart file holds {} layers, this fix has {}", id, n, nlayer);
+  for (int layer = 0; layer < nlayer; layer++) pressure[layer] = state[layer + 1];
+}
