@@ -13,8 +13,12 @@ using namespace LAMMPS_NS;
 void ActivateWater::command(int narg, char ** /*arg*/)
 {
   if (narg != 0) error->all(FLERR, "activate_water takes no arguments");
+  // the water is the contact springs (pair water), the pressure field (fix water/pressure)
+  // or both; the field alone needs no pair water
   auto pair = dynamic_cast<PairWater *>(force->pair_match("^water", 0));
-  if (!pair) error->all(FLERR, "activate_water needs pair_style water (in hybrid/overlay)");
+  bool field = !modify->get_fix_by_style("^water/pressure$").empty();
+  if (!pair && !field)
+    error->all(FLERR, "activate_water needs pair_style water (in hybrid/overlay) or a fix water/pressure");
 
   WaterProperty water;
   water.find(lmp, "activate_water");
@@ -23,7 +27,7 @@ void ActivateWater::command(int narg, char ** /*arg*/)
     for (int k = 0; k < 3; k++) water.x0[i][k] = x[i][k];
   // ghost copies of x0 refresh when the next run sets up
 
-  pair->activate();
+  if (pair) pair->activate();
   for (auto fix : modify->get_fix_by_style("^oedometer$"))
     dynamic_cast<FixOedometer *>(fix)->activate();
 }
