@@ -48,3 +48,25 @@ def jittered_packing(n_side, radius, spacing_ratio=0.995, jitter=0.02, seed=1):
     d = 2 * radius * spacing_ratio
     grid = np.stack(np.meshgrid(*[np.arange(n_side)] * 3, indexing="ij"), axis=-1).reshape(-1, 3)
     return (grid + 0.5) * d + rng.uniform(-jitter, jitter, size=grid.shape) * d
+
+
+def pressure_field(x, x0, radius, walls, walls0, pressures):
+    """Independent numpy form of fix water/pressure (METHOD.md s.6), by whole arrays: the
+    body force on each atom (N x 3), the water load on each wall (6, outward, xlo..zhi), the
+    N+1 layer boundaries (top wall first) and the band membership (atoms x interfaces)."""
+    p = np.asarray(pressures, float)
+    n_layers = len(p)
+    walls, walls0 = np.asarray(walls, float), np.asarray(walls0, float)
+    planes = walls0[5] - (walls0[5] - walls0[4]) * np.arange(1, n_layers) / n_layers
+    member = np.abs(x0[:, 2, None] - planes[None, :]) <= radius[:, None]
+    volume = 4.0 / 3.0 * np.pi * radius**3
+    band_volume = member.T.astype(float) @ volume
+    area = (walls[1] - walls[0]) * (walls[3] - walls[2])
+    force = np.zeros((len(x), 3))
+    force[:, 2] = volume * (member.astype(float) @ (area * np.diff(p) / band_volume))
+    shift = member.T.astype(float) @ (volume * (x[:, 2] - x0[:, 2])) / band_volume
+    boundaries = np.concatenate([[walls[5]], planes + shift, [walls[4]]])
+    layer_load = (p * -np.diff(boundaries)).sum()  # sum of p_L t_L, per unit width
+    loads = np.array([walls[3] - walls[2]] * 2 + [walls[1] - walls[0]] * 2 + [0.0, 0.0]) * layer_load
+    loads[4], loads[5] = p[-1] * area, p[0] * area
+    return force, loads, boundaries, member
