@@ -23,7 +23,7 @@ STRESS_INCREMENT_PA = 1e5
 
 
 def main() -> None:
-    m_v = Chain(ROWS, RADIUS, K_BALL, K_WALL, 0.0).drained_m_v()
+    m_v = Chain(ROWS, RADIUS, K_BB, K_BW, 0.0).drained_m_v()
     column = fv.Column(np.full(ROWS, HEIGHT / ROWS), PERMEABILITY, AREA, GAMMA_W, "top")
     water = fv.water_storage(POROSITY, column.volumes_m3, C_W)
     consistent = fv.chain_storage(row_layers(ROWS, ROWS), K_BB, K_BW, AREA, COLUMNS)

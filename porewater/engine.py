@@ -28,7 +28,7 @@ def _vector_layout() -> dict[str, int]:
 
 VECTOR = _vector_layout()
 # deck fragments name single entries, e.g. f_walls[{VECTOR[STRESS_zhi]}]
-_VECTOR_ENTRIES = {**VECTOR, **{f"{block}_{wall}": VECTOR[block] + k for block in ("POSITION", "FORCE", "STRESS")
+_VECTOR_ENTRIES = {**VECTOR, **{f"{block}_{wall}": VECTOR[block] + k for block in ("POSITION", "FORCE", "STRESS", "WATER_FORCE")
                                 for k, wall in enumerate(WALLS)}}
 
 
@@ -136,7 +136,8 @@ class Engine:
         return array.reshape(-1, count) if count > 1 else array
 
     def walls(self) -> dict[str, np.ndarray]:
-        """Wall positions (m), normal forces (N) and stresses (Pa), in WALLS order."""
+        """Wall positions (m), normal forces (N) and stresses (Pa), in WALLS order; forces and
+        stresses are totals, water_force_n the pore-pressure field's share of the forces."""
         v = [None] + [self.lmp.numpy.extract_fix("walls", 0, 1, i) for i in range(VECTOR["SIZE"])]
         block = lambda name: np.array(v[VECTOR[name] : VECTOR[name] + len(WALLS)])  # noqa: E731
         return {
@@ -146,6 +147,7 @@ class Engine:
             "unbalanced_ratio": v[VECTOR["UNBALANCED"]],
             "servo_error": v[VECTOR["SERVO_ERROR"]],
             "contacts": v[VECTOR["CONTACTS"]],
+            "water_force_n": block("WATER_FORCE"),
         }
 
     def compute_array(self, cid: str) -> np.ndarray:

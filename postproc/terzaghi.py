@@ -23,11 +23,6 @@ def consolidation_coefficient(permeability_m_s: float, m_v_m2_n: float, unit_wei
     return permeability_m_s / (m_v_m2_n * unit_weight_n_m3)
 
 
-def final_settlement(m_v_m2_n: float, u_initial_pa: float, height_m: float) -> float:
-    """s_f = m_v u_i H (Eq 42)."""
-    return m_v_m2_n * u_initial_pa * height_m
-
-
 def degree_of_consolidation(time_factor_tv):
     """U(T_v) = 1 - sum 2/M^2 exp(-M^2 T_v) (Eq 44)."""
     t = np.atleast_1d(np.asarray(time_factor_tv, dtype=float))

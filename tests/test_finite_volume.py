@@ -19,7 +19,7 @@ AREA, HEIGHT = 0.075**2, 0.015
 PERMEABILITY, GAMMA_W, C_W = 1e-10, 9810.0, 4.6e-10
 POROSITY = 1 - np.pi / 6  # simple cubic
 LOOSE_TIMES = np.array([10, 30, 70, 120, 200, 300, 450, 650, 900, 1300, 1800, 2400, 3000.0])
-M_V = Chain(ROWS, RADIUS, K_BALL, K_WALL, 0.0).drained_m_v()  # 0.04457 m2/MN
+M_V = Chain(ROWS, RADIUS, K_BB, K_BW, 0.0).drained_m_v()  # 0.04457 m2/MN
 
 
 def uniform_column(n, drainage, permeability=PERMEABILITY):
@@ -295,7 +295,7 @@ def test_chain_storage_against_spring_chain(rows, layers):
     assert np.allclose(storage, storage.T, rtol=1e-14, atol=0)
     assert np.all(np.linalg.eigvalsh(storage) > 0)
     assert np.all(np.triu(storage, 2) == 0)
-    m_v = Chain(rows, RADIUS, K_BALL, K_WALL, 0.0).drained_m_v()
+    m_v = Chain(rows, RADIUS, K_BB, K_BW, 0.0).drained_m_v()
     assert storage.sum() == pytest.approx(m_v * AREA * rows * 2 * RADIUS, rel=1e-12)
 
 
