@@ -10,10 +10,11 @@ from pathlib import Path
 
 import numpy as np
 
+from postproc import finite_volume as fv
 from postproc import porosity as porosity_mod
 from postproc import terzaghi
 
-from . import packing
+from . import balance, packing
 from .engine import EngineError
 from .records import Calibration, Layer, Seated, Stage, Undrained
 from .solver import LayerSolution, solve_bisection, solve_broyden, stiffness_from_beta, warm_start
@@ -49,10 +50,14 @@ def calibrate(system: OedometerSystem, seated: Seated) -> Calibration:
     loaded = s.load.seating_stress_pa + s.load.stress_increment_pa
 
     system.restore("seated")
+    system.record_reference()  # the layer boundaries measure each layer's strain from here
     steps_1d, w1 = system.load("calibrate 1D", "z", loaded)
     e1 = porosity_mod.box_volume(w1["position_m"]) / grains - 1.0
     d_sigma_v = 0.5 * ((w1["stress_pa"][4] - sig0[4]) + (w1["stress_pa"][5] - sig0[5]))
     m_v = (e0 - e1) / ((1.0 + e0) * d_sigma_v)  # Eq 39
+    # each layer's own Eq 39 (lateral walls fixed: the volume strain is the thickness strain)
+    h0 = np.array([top - bottom for bottom, top in layer_bounds(seated.walls_m, s.dissipation.layers)])
+    m_v_layers = (h0 + np.diff(system.layer_boundaries())) / h0 / d_sigma_v
 
     system.restore("seated")
     steps_iso, wi = system.load("calibrate isotropic", "xyz", loaded)
@@ -62,10 +67,11 @@ def calibrate(system: OedometerSystem, seated: Seated) -> Calibration:
     n0 = seated.porosity
     cw = s.fluid.water_compressibility_m2_n
     b_eq23, b_1d = b_parameter(n0, cw, c_s), b_parameter(n0, cw, m_v)
-    target = {"eq23": b_eq23, "1d": b_1d}.get(s.load.b_value, s.load.b_value)
+    # the field's B is an outcome of C_w and the skeleton: its 1D value is the expectation
+    target = b_1d if s.water.model == "pressure" else {"eq23": b_eq23, "1d": b_1d}.get(s.load.b_value, s.load.b_value)
     chain = chain_model(s)
     return Calibration(m_v, chain.drained_m_v() if chain else None, c_s, n0, b_eq23, b_1d,
-                       float(target), steps_1d + steps_iso, time.perf_counter() - t0)
+                       float(target), steps_1d + steps_iso, time.perf_counter() - t0, m_v_layers.tolist())
 
 
 def b_parameter(porosity: float, water_compressibility: float, skeleton_compressibility: float) -> float:
@@ -113,12 +119,12 @@ def undrained(system: OedometerSystem, seated: Seated, calibration: Calibration)
         raise EngineError(f"[undrained] u/increment = {share:.6f} did not reach B = {b:.6f} "
                           f"within {s.undrained.max_iterations} K_w iterations")
     height = w["position_m"][5] - w["position_m"][4]
-    c_v = terzaghi.consolidation_coefficient(s.fluid.permeability_m_s, calibration.m_v_m2_n,
-                                             s.fluid.water_unit_weight_n_m3)
+    c_v = consolidation_coefficient(s, calibration.m_v_m2_n)
     u_initial = b * s.load.stress_increment_pa
     record = Undrained(k_w, u_initial, u, increment, height, list(w["position_m"]),
                        list(system.layer_pore_pressure(n)), n, iterations, steps, time.perf_counter() - t0,
-                       c_v, terzaghi.final_settlement(calibration.m_v_m2_n, u_initial, height))
+                       c_v, terzaghi.final_settlement(calibration.m_v_m2_n, u_initial, height),
+                       list(system.layer_volumes(w["position_m"])))
     system.checkpoint("undrained")
     return record
 
@@ -146,10 +152,25 @@ def layer_bounds(walls_m, layers: int) -> list[tuple[float, float]]:
     return [(hi - (l + 1) * h, hi - l * h) for l in range(layers)]
 
 
-def layer_targets(layers: int, time_factor: float) -> np.ndarray:
-    """alpha per layer: Eq 40 averaged exactly over the layer's depth (single drainage)."""
-    return np.array([terzaghi.layer_average_ratio(l / layers, (l + 1) / layers, time_factor)
-                     for l in range(layers)])
+def layer_targets(scene, time_factor: float) -> np.ndarray:
+    """alpha per layer: Eq 40 averaged exactly over each layer's depth, for the scene's drained
+    face(s) (docs/method.md s.3)."""
+    return terzaghi.layer_targets(terzaghi.equal_layer_bounds(scene.dissipation.layers), time_factor,
+                                  scene.fluid.drainage)
+
+
+def time_factor(scene, time_s: float, undrained_record: Undrained) -> float:
+    """T_v = c_v t / d^2 (Eq 41), d the drainage path; NaN where c_v is (a layered soil)."""
+    d = terzaghi.drainage_path(undrained_record.height_m, scene.fluid.drainage)
+    return float(terzaghi.time_factor(time_s, undrained_record.c_v_m2_s, d))
+
+
+def consolidation_coefficient(scene, m_v_m2_n: float) -> float:
+    """c_v = k / (m_v gamma_w) (Eq 41); NaN for a layered permeability (no single c_v)."""
+    k = scene.permeability_layers()
+    if len(set(k)) > 1:
+        return float("nan")
+    return terzaghi.consolidation_coefficient(k[0], m_v_m2_n, scene.fluid.water_unit_weight_n_m3)
 
 
 def stage_start(index: int) -> str:
@@ -164,8 +185,8 @@ def dissipate_stage(system: OedometerSystem, index: int, time_s: float, undraine
     t0 = time.perf_counter()
     s, d = system.scene, system.scene.dissipation
     und = undrained_record
-    tv = float(terzaghi.time_factor(time_s, und.c_v_m2_s, und.height_m))
-    alpha = layer_targets(d.layers, tv)
+    tv = time_factor(s, time_s, und)
+    alpha = layer_targets(s, tv)
     u0 = np.asarray(und.layer_u_pa)
     label = f"stage {index} (t = {time_s:g} s)"
     start = stage_start(index)
@@ -201,13 +222,188 @@ def dissipate_stage(system: OedometerSystem, index: int, time_s: float, undraine
     u_terz = float(terzaghi.degree_of_consolidation(tv))
     k_w = stiffness_from_beta(sol.beta, und.k_w_undrained_n_m, system.stiffness.ball_n_m)
     u_pa = sol.u_ratio * u0
+    u_vertical = system.layer_pore_pressure(last_porosity[0], "vertical")
     layers = [Layer(index, time_s, l + 1, zb, zt, float(alpha[l]), float(sol.u_ratio[l]), float(u_pa[l]),
-                    float(sol.beta[l]), float(k_w[l]), sol.stop[l])
+                    float(sol.beta[l]), float(k_w[l]), sol.stop[l], thickness_m=zt - zb,
+                    u_vertical_pa=float(u_vertical[l]))
               for l, (zb, zt) in enumerate(layer_bounds(und.walls_m, d.layers))]
     stage = Stage(index, time_s, tv, settlement, und.s_final_m * u_terz, settlement / und.s_final_m, u_terz,
                   sol.iterations, steps[0], time.perf_counter() - t0, w["unbalanced_ratio"],
-                  w["servo_error"], system.dt, layers, sol.jacobian.tolist())
+                  w["servo_error"], system.dt, layers=layers, jacobian=sol.jacobian.tolist())
     if dump_path is not None:
         system.dump(dump_path, last_porosity[0])
+    system.checkpoint(f"stage_{index:03d}")
+    return stage
+
+
+# --- beyond the paper: the pressure field and Darcy flow (docs/method.md s.7-8) -------------
+
+FD_PRESSURE = 0.05  # finite-difference step of the field, as a fraction of the increment
+FD_BETA = 0.05  # of the springs' beta (Eq 35: u ~ beta u0, so the response is near linear in beta)
+
+
+def flow_column(scene, thickness_m, area_m2: float) -> fv.Column:
+    return fv.Column(np.asarray(thickness_m, float), np.asarray(scene.permeability_layers(), float), area_m2,
+                     scene.fluid.water_unit_weight_n_m3, scene.fluid.drainage)
+
+
+def _area(walls_m) -> float:
+    return (walls_m[1] - walls_m[0]) * (walls_m[3] - walls_m[2])
+
+
+def undrained_field(system: OedometerSystem, seated: Seated, calibration: Calibration) -> Undrained:
+    """The field's undrained loading: the top wall to seating + increment (lateral walls
+    fixed), and the layers' pressures solved so that each layer's pore-volume decrease is the
+    water's own compression, D_L = n V_L C_w p_L (the balance of docs/method.md s.8 with no flow)."""
+    t0 = time.perf_counter()
+    s = system.scene
+    system.restore("seated")
+    system.phase = "undrained"
+    system.activate_water(system.walls()["position_m"])
+    d_sigma = s.load.stress_increment_pa
+    system.walls_command("fixed all", f"servo zhi {s.load.seating_stress_pa + d_sigma}")
+    v0 = _area(seated.walls_m) * np.array([top - bottom for bottom, top in layer_bounds(seated.walls_m, s.dissipation.layers)])
+    water = calibration.porosity * v0 * s.fluid.water_compressibility_m2_n
+    column = flow_column(s, v0 / _area(seated.walls_m), _area(seated.walls_m))
+    step = balance.Step(0.0, s.dissipation.theta, column.transmissibility(), water, np.zeros_like(v0))
+    storage = np.asarray(calibration.m_v_layers_m2_n) * v0
+    # at p = d_sigma the skeleton keeps its seated stresses: D = 0 there
+    model = balance.Model(np.full_like(v0, d_sigma), np.full_like(v0, d_sigma), -np.diag(storage), np.eye(len(v0)), True)
+    steps = [0]
+
+    def evaluate(p):
+        system.set_layer_pressures(p)
+        steps[0] += system.equilibrate(f"undrained field, trial {len(sol_history) + 1}")
+        sol_history.append(p)
+        return v0 - system.layer_volumes(system.walls()["position_m"]), p.copy()
+
+    sol_history: list = []
+    scale = calibration.m_v_m2_n * v0 * d_sigma
+    sol = balance.solve(evaluate, step, model, scale, s.dissipation.balance_tolerance, s.undrained.max_iterations)
+    if sol.stop != "balance":
+        raise EngineError(f"[undrained] the field's water balance did not converge in {sol.trials} trials "
+                          f"(largest residual {sol.history[-1]:.3g} of the tolerance's scale): raise "
+                          "undrained.max_iterations or dissipation.balance_tolerance")
+    w = system.walls()
+    height = w["position_m"][5] - w["position_m"][4]
+    volumes = system.layer_volumes(w["position_m"])
+    u_mean = float(np.sum(sol.u_pa * v0) / v0.sum())  # the realised u_i
+    c_v = consolidation_coefficient(s, calibration.m_v_m2_n)
+    record = Undrained(0.0, u_mean, u_mean, system.stress_in_measure(w["stress_pa"] - np.asarray(seated.stress_pa)),
+                       height, list(w["position_m"]), list(sol.u_pa), system.porosity(w["position_m"]), sol.trials,
+                       steps[0], time.perf_counter() - t0, c_v,
+                       terzaghi.final_settlement(calibration.m_v_m2_n, u_mean, height), list(volumes),
+                       sol.model.to_dict())
+    system.checkpoint("undrained")
+    return record
+
+
+def _terzaghi_comparison(scene, index: int, time_s: float, und: Undrained):
+    """Terzaghi's T_v, U and layer averages where a uniform permeability allows one (NaN else)."""
+    tv = time_factor(scene, time_s, und)
+    if np.isnan(tv):
+        return tv, float("nan"), np.full(scene.dissipation.layers, np.nan)
+    return tv, float(terzaghi.degree_of_consolidation(tv)), layer_targets(scene, tv)
+
+
+def field_stage(system: OedometerSystem, index: int, time_s: float, und: Undrained, previous: Stage | None,
+                dump_path: Path | None = None) -> Stage:
+    """terzaghi mode with the field: each layer's pressure set to its Terzaghi value
+    alpha_L u0_L (Eq 40) and the skeleton brought to equilibrium once; only the skeleton is
+    tested."""
+    t0 = time.perf_counter()
+    s = system.scene
+    system.restore(stage_start(index))
+    tv, u_terz, alpha = _terzaghi_comparison(s, index, time_s, und)
+    u0 = np.asarray(und.layer_u_pa)
+    p = alpha * u0
+    system.set_layer_pressures(p)
+    steps = system.equilibrate(f"stage {index} (t = {time_s:g} s)")
+    w = system.walls()
+    bounds = system.layer_boundaries()
+    settlement = und.height_m - (w["position_m"][5] - w["position_m"][4])
+    layers = [Layer(index, time_s, l + 1, float(bounds[l + 1]), float(bounds[l]), float(alpha[l]), float(alpha[l]),
+                    float(p[l]), float("nan"), float("nan"), "prescribed", thickness_m=float(bounds[l] - bounds[l + 1]),
+                    volume_m3=float((bounds[l] - bounds[l + 1]) * _area(w["position_m"])))
+              for l in range(s.dissipation.layers)]
+    stage = Stage(index, time_s, tv, settlement, und.s_final_m * u_terz, settlement / und.s_final_m, u_terz, 1,
+                  steps, time.perf_counter() - t0, w["unbalanced_ratio"], w["servo_error"], system.dt,
+                  "terzaghi", "pressure", layers=layers)
+    if dump_path is not None:
+        system.dump(dump_path, None, p)
+    system.checkpoint(f"stage_{index:03d}")
+    return stage
+
+
+def darcy_stage(system: OedometerSystem, index: int, time_s: float, und: Undrained, calibration: Calibration,
+                previous: Stage | None, dump_path: Path | None = None) -> Stage:
+    """One theta-step of Darcy flow between the layers, solved with the DEM (docs/method.md
+    s.8): the unknowns are the layers' pressures (field) or the beta of their K_w (springs, Eq 35),
+    each trial a DEM equilibrium, until every layer's water balance closes."""
+    t0 = time.perf_counter()
+    s, d = system.scene, system.scene.dissipation
+    start = stage_start(index)
+    system.restore(start)
+    label = f"stage {index} (t = {time_s:g} s)"
+    field = not system.springs
+    if previous is None:
+        t_old, u_old, v_old = 0.0, np.asarray(und.layer_u_pa), np.asarray(und.layer_volume_m3)
+        drained_old, model = np.zeros(d.layers), None
+        x_old = u_old.copy() if field else np.ones(d.layers)
+    else:
+        t_old = previous.time_s
+        u_old = np.array([l.u_pa for l in previous.layers])
+        v_old = np.array([l.volume_m3 for l in previous.layers])
+        drained_old = np.array([l.drained_volume_m3 for l in previous.layers])
+        model = balance.Model.from_dict(previous.model)
+        x_old = model.x
+    walls0 = system.walls()["position_m"]
+    area = _area(walls0)
+    column = flow_column(s, v_old / area, area)
+    water = calibration.porosity * v_old * s.fluid.water_compressibility_m2_n
+    step = balance.Step(time_s - t_old, d.theta, column.transmissibility(), water, u_old)
+    steps, trials, last = [0], [0], {}
+
+    def evaluate(x):
+        if trials[0] and d.trial_start == "stage":
+            system.restore(start)
+        trials[0] += 1
+        if field:
+            system.set_layer_pressures(x)
+        else:
+            system.set_water_stiffness(stiffness_from_beta(x, und.k_w_undrained_n_m, system.stiffness.ball_n_m))
+        steps[0] += system.equilibrate(label)
+        w = system.walls()
+        last["porosity"] = system.porosity(w["position_m"])
+        u = x.copy() if field else system.layer_pore_pressure(last["porosity"], "vertical")
+        return v_old - system.layer_volumes(w["position_m"]), u
+
+    if model is None:  # the first step: measure the response from the undrained state
+        delta = FD_PRESSURE * s.load.stress_increment_pa if field else FD_BETA
+        model = balance.measure_response(evaluate, x_old, u_old, delta, field)
+    scale = calibration.m_v_m2_n * v_old * und.u_initial_pa
+    bounds = (-np.inf, np.inf) if field else (0.0, 1.0)
+    sol = balance.solve(evaluate, step, model, scale, d.balance_tolerance, d.max_iterations, bounds)
+    w = system.walls()
+    boundaries = system.layer_boundaries()
+    volumes = system.layer_volumes(w["position_m"])
+    drained = drained_old + step.outflow_m3(sol.u_pa)
+    settlement = und.height_m - (w["position_m"][5] - w["position_m"][4])
+    tv, u_terz, alpha = _terzaghi_comparison(s, index, time_s, und)
+    u0 = np.asarray(und.layer_u_pa)
+    beta = np.full(d.layers, np.nan) if field else sol.x
+    k_w = np.full(d.layers, np.nan) if field else stiffness_from_beta(beta, und.k_w_undrained_n_m, system.stiffness.ball_n_m)
+    layers = [Layer(index, time_s, l + 1, float(boundaries[l + 1]), float(boundaries[l]), float(alpha[l]),
+                    float(sol.u_pa[l] / u0[l]), float(sol.u_pa[l]), float(beta[l]), float(k_w[l]), sol.stop,
+                    thickness_m=float(boundaries[l] - boundaries[l + 1]), volume_m3=float(volumes[l]),
+                    drained_volume_m3=float(drained[l]),
+                    u_vertical_pa=float("nan") if field else float(sol.u_pa[l]))
+              for l in range(d.layers)]
+    stage = Stage(index, time_s, tv, settlement, und.s_final_m * u_terz, settlement / und.s_final_m, u_terz,
+                  trials[0], steps[0], time.perf_counter() - t0, w["unbalanced_ratio"], w["servo_error"], system.dt,
+                  "darcy", s.water.model, d.theta, float(drained.sum()), float(sol.residual_m3.sum()), layers,
+                  model=sol.model.to_dict())
+    if dump_path is not None:
+        system.dump(dump_path, last["porosity"], sol.u_pa)
     system.checkpoint(f"stage_{index:03d}")
     return stage

@@ -11,17 +11,14 @@ from functools import partial
 from typing import Callable
 
 import numpy as np
-import pandas as pd
-
-from postproc import report as report_files
-from postproc.chain import row_layers
 
 from . import packing, phases
 from .records import Calibration, Record, Seated, Stage, Undrained
-from .rundir import RunDirectory, RunExistsError, scene_data
+from .rundir import RunDirectory, RunExistsError
 from .scene import Scene
 from .progress import Progress
-from .system import OedometerSystem, chain_model
+from .report import write_report
+from .system import OedometerSystem
 
 __all__ = ["run_scene", "RunExistsError"]
 
@@ -82,17 +79,33 @@ def _calibrate_done(ctx: RunContext, c: Calibration) -> str:
 
 
 def _undrained_done(ctx: RunContext, u: Undrained) -> str:
+    if ctx.scene.water.model == "pressure":
+        return (f"undrained: the field's pressures {np.array2string(np.asarray(u.layer_u_pa) / u.increment_pa, precision=5)}"
+                f" of the increment (B, 1D: {ctx.records['calibrated'].b_value_1d:.5f}) in {u.iterations} trials")
     return (f"undrained: K_w = {u.k_w_undrained_n_m:.4g} N/m ({u.k_w_undrained_n_m / ctx.system.stiffness.ball_n_m:.1f} "
             f"K_ball), u/increment = {u.u_measured_pa / u.increment_pa:.5f} in {u.iterations} iterations")
 
 
 def _stage(index: int, time_s: float, ctx: RunContext) -> Stage:
     previous = ctx.records.get(f"stage_{index - 1:03d}")
-    return phases.dissipate_stage(ctx.system, index, time_s, ctx.records["undrained"], previous,
-                                  ctx.run.dump_path(index) if ctx.scene.output.dump else None)
+    dump = ctx.run.dump_path(index) if ctx.scene.output.dump else None
+    und = ctx.records["undrained"]
+    if ctx.scene.dissipation.mode == "darcy":
+        return phases.darcy_stage(ctx.system, index, time_s, und, ctx.records["calibrated"], previous, dump)
+    if ctx.scene.water.model == "pressure":
+        return phases.field_stage(ctx.system, index, time_s, und, previous, dump)
+    return phases.dissipate_stage(ctx.system, index, time_s, und, previous, dump)
 
 
 def _stage_done(ctx: RunContext, stage: Stage) -> str:
+    if stage.mode == "darcy":
+        worst = max(abs(l.u_ratio - l.u_target_ratio) for l in stage.layers)
+        terz = "" if np.isnan(stage.U_terzaghi) else f" (Terzaghi {stage.U_terzaghi:.4f}, layers within {worst:.4f} u0)"
+        return (f"stage {stage.stage}: t = {stage.time_s:g} s, U = {stage.U_dem:.4f}{terz}, {stage.iterations} "
+                f"equilibrations, water balance {stage.layers[0].stop}")
+    if stage.water_model == "pressure":
+        return (f"stage {stage.stage}: T_v = {stage.time_factor:.4f}, U = {stage.U_dem:.4f} (Terzaghi "
+                f"{stage.U_terzaghi:.4f}), the field prescribed, {stage.dem_steps} steps")
     worst = max((abs(l.u_ratio - l.u_target_ratio) / l.u_target_ratio for l in stage.layers
                  if l.stop != "floor"), default=0.0)
     flags = sum(l.stop == "best_attainable" for l in stage.layers)
@@ -110,7 +123,8 @@ def phase_table(scene: Scene) -> list[Phase]:
         Phase("calibrated", Calibration, lambda c: phases.calibrate(c.system, c.records["seated"]),
               _calibrate_done, "calibrate"),
         Phase("undrained", Undrained,
-              lambda c: phases.undrained(c.system, c.records["seated"], c.records["calibrated"]),
+              lambda c: (phases.undrained if scene.water.model == "springs" else phases.undrained_field)(
+                  c.system, c.records["seated"], c.records["calibrated"]),
               _undrained_done, "undrained"),
     ]
     for index, time_s in enumerate(scene.dissipation.times_s, start=1):
@@ -166,8 +180,7 @@ def run_scene(scene: Scene, out, resume: bool = False, force: bool = False) -> d
         summary = None
         if system.is_root:
             summary = write_report(ctx, time.perf_counter() - t_start)
-            progress.log(f"done: settlement error rms {100 * summary['settlement_rms_error']:.3f} %, max "
-                         f"{100 * summary['settlement_max_error']:.3f} % of s_f; wall {summary['wall_s_total']:.1f} s")
+            progress.log(done_line(summary))
         system.barrier()
         return summary
     finally:
@@ -175,60 +188,12 @@ def run_scene(scene: Scene, out, resume: bool = False, force: bool = False) -> d
             system.close()
 
 
-def write_report(ctx: RunContext, wall_s: float) -> dict:
-    """The outputs from the records (rank 0): calibration.json, stages.csv, layers.csv,
-    summary.json and the plots."""
-    scene, r = ctx.scene, ctx.records
-    seated, calibration, undrained = r["seated"], r["calibrated"], r["undrained"]
-    stages = ctx.stages()
-    stage_rows = pd.DataFrame([s.row() for s in stages])
-    layer_rows = pd.DataFrame([l.to_dict() for s in stages for l in s.layers])
-    s_final = undrained.s_final_m
-    extra = {}
-    chain = chain_model(scene)
-    if chain is not None:
-        _chain_columns(scene, chain, undrained, stage_rows, layer_rows)
-        extra["chain_u_max_error"] = float((layer_rows["u_ratio"] - layer_rows["u_chain_ratio"]).abs().max())
-        extra["chain_settlement_max_error"] = float(
-            ((stage_rows["settlement_m"] - stage_rows["settlement_chain_m"]).abs() / s_final).max())
-    calib = {**calibration.to_dict(), "k_w_undrained_n_m": undrained.k_w_undrained_n_m,
-             "u_initial_pa": undrained.u_initial_pa, "u_undrained_pa": undrained.u_measured_pa,
-             "c_v_m2_s": undrained.c_v_m2_s, "height_m": undrained.height_m,
-             "seated_porosity": seated.porosity, "scene": scene_data(scene)}
-    mv_cf = calibration.m_v_closed_form_m2_n
-    steps = (seated.dem_steps + calibration.dem_steps + undrained.dem_steps + int(stage_rows["dem_steps"].sum()))
-    summary = report_files.summarize(stage_rows, layer_rows, s_final, {
-        "undrained_b_error": abs(undrained.u_measured_pa / undrained.increment_pa - calibration.b_target)
-        / calibration.b_target,
-        "m_v_error": abs(calibration.m_v_m2_n - mv_cf) / mv_cf if mv_cf else None,
-        "wall_s_total": wall_s,
-        "wall_s_packing": ctx.packing_s,  # 0 when the packing came from the cache or a checkpoint
-        "wall_s_calibration": calibration.wall_s,
-        "wall_s_undrained": undrained.wall_s,
-        "wall_s_dissipation": float(stage_rows["wall_s"].sum()),
-        "packing_built_s": seated.pack_s,  # when the packing was first built
-        "dem_steps_total": steps,
-        "n_particles": scene.n_particles,
-        "mpi_ranks": ctx.system.engine.nprocs,
-        **extra,
-    })
-    report_files.write_outputs(ctx.run.root, calib, stage_rows, layer_rows, summary)
-    return summary
-
-
-def _chain_columns(scene: Scene, chain, undrained: Undrained, stage_rows: pd.DataFrame, layer_rows: pd.DataFrame):
-    """The lattice's closed form for the K_w each stage used (docs/method.md)."""
-    nx, ny, nz = scene.packing.lattice
-    w = undrained.walls_m
-    column_area = (w[1] - w[0]) * (w[3] - w[2]) / (nx * ny)
-    force = undrained.increment_pa * column_area
-    rows_layer = row_layers(nz, scene.dissipation.layers)
-    kw0 = np.full(nz, undrained.k_w_undrained_n_m)
-    u0 = chain.layer_pore_pressure(kw0, force, rows_layer)
-    settle, ratios = [], []
-    for stage, group in layer_rows.groupby("stage", sort=True):
-        kw_rows = group.sort_values("layer")["k_w_n_m"].to_numpy()[rows_layer - 1]
-        ratios.extend(chain.layer_pore_pressure(kw_rows, force, rows_layer) / u0)
-        settle.append(chain.settlement(kw_rows, kw0, force))
-    layer_rows["u_chain_ratio"] = ratios
-    stage_rows["settlement_chain_m"] = settle
+def done_line(summary: dict) -> str:
+    parts = []
+    if summary["settlement_rms_error"] is not None:
+        parts.append(f"settlement error rms {100 * summary['settlement_rms_error']:.3f} %, max "
+                     f"{100 * summary['settlement_max_error']:.3f} % of s_f (Terzaghi)")
+    if "settlement_fv_max_error" in summary:
+        parts.append(f"{100 * summary['settlement_fv_max_error']:.3f} % from the finite-volume solution, mass "
+                     f"balance {summary['mass_balance_error']:.1e}")
+    return f"done: {'; '.join(parts)}; {summary['dem_steps_total']} DEM steps, wall {summary['wall_s_total']:.1f} s"

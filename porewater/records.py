@@ -52,6 +52,7 @@ class Calibration(Record):
     b_target: float  # what the undrained phase aims at (scene key load.b_value)
     dem_steps: int
     wall_s: float
+    m_v_layers_m2_n: list[float] = field(default_factory=list)  # each layer's Eq 39, layer 1 on top
 
 
 @dataclass
@@ -67,8 +68,10 @@ class Undrained(Record):
     iterations: int
     dem_steps: int
     wall_s: float
-    c_v_m2_s: float  # Eq 41
+    c_v_m2_s: float  # Eq 41 (NaN for a layered permeability)
     s_final_m: float  # Eq 42
+    layer_volume_m3: list[float] = field(default_factory=list)  # between the layer boundaries, layer 1 on top
+    model: dict = field(default_factory=dict)  # darcy: the water balance's response model (porewater.balance)
 
 
 @dataclass
@@ -81,9 +84,14 @@ class Layer(Record):
     u_target_ratio: float
     u_ratio: float
     u_pa: float
-    beta: float
-    k_w_n_m: float
-    stop: str
+    beta: float  # springs: Eq 35's factor; NaN for the field
+    k_w_n_m: float  # springs: the layer's K_w; NaN for the field
+    stop: str  # tolerance, floor, best_attainable (terzaghi, springs); prescribed (terzaghi, field);
+    # balance or stalled (darcy)
+    thickness_m: float = float("nan")
+    volume_m3: float = float("nan")  # darcy: between the layer's boundaries
+    drained_volume_m3: float = float("nan")  # darcy: net Darcy outflow of the layer since t = 0
+    u_vertical_pa: float = float("nan")  # springs: the vertical water stress (Eq 36, zz), whatever the measure
 
 
 @dataclass
@@ -101,8 +109,14 @@ class Stage(Record):
     unbalanced_ratio: float
     servo_error: float
     timestep_s: float
+    mode: str = "terzaghi"
+    water_model: str = "springs"
+    theta: float = float("nan")  # darcy only
+    drained_volume_m3: float = float("nan")  # darcy: through the drained faces since t = 0
+    balance_residual_m3: float = float("nan")  # darcy: the sum of the layers' water-balance residuals
     layers: list[Layer] = field(default_factory=list)
-    jacobian: list[list[float]] = field(default_factory=list)
+    jacobian: list[list[float]] = field(default_factory=list)  # terzaghi, springs: the layer solver's
+    model: dict = field(default_factory=dict)  # darcy: the balance's response model
 
     @classmethod
     def from_dict(cls, data: dict) -> "Stage":
@@ -113,6 +127,6 @@ class Stage(Record):
     def row(self) -> dict:
         """stages.csv's row: everything but the layers and the solver's Jacobian."""
         d = asdict(self)
-        d.pop("layers")
-        d.pop("jacobian")
+        for name in ("layers", "jacobian", "model"):
+            d.pop(name)
         return d

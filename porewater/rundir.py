@@ -20,7 +20,8 @@ from .records import Record
 from .scene import Scene
 
 # the report step's files, summary.json last: its presence marks a finished run
-OUTPUTS = ("calibration.json", "stages.csv", "layers.csv", "settlement.png", "pore_pressure.png", "summary.json")
+OUTPUTS = ("calibration.json", "stages.csv", "layers.csv", "settlement.png", "pore_pressure.png", "isochrones.png",
+           "summary.json")
 
 
 class RunExistsError(RuntimeError):

@@ -4,6 +4,7 @@ Every key carries a description and a unit (`run.py keys` prints them); docs/met
 gives the equations behind them."""
 from __future__ import annotations
 
+import re
 import tomllib
 from pathlib import Path
 from types import UnionType
@@ -24,7 +25,7 @@ def key(default: Any = ..., description: str = "", unit: str = "-", **constraint
 
 
 class _Section(BaseModel):
-    model_config = ConfigDict(extra="forbid", strict=False, frozen=True)
+    model_config = ConfigDict(extra="forbid", strict=False, frozen=True, allow_inf_nan=False)
 
 
 Count = Annotated[int, Field(ge=1)]
@@ -121,18 +122,38 @@ class Load(_Section):
         "eq23", "undrained target B: eq23 (Eq 23 with C_s), 1d (Eq 23 with m_v) or a number")
 
 
+Permeability = Annotated[float, Field(gt=0)]
+
+
 class Fluid(_Section):
-    permeability_m_s: float = key(description="hydraulic conductivity k (Tables 2, 4)", unit="m/s", gt=0)
+    permeability_m_s: Permeability | list[Permeability] = key(
+        description="hydraulic conductivity k (Tables 2, 4): one value, or one per layer, layer 1 (the top) "
+        "first (a layered soil; darcy mode only)", unit="m/s")
+    drainage: Literal["top", "bottom", "both"] = key(
+        "top", "drained face(s): top, bottom or both (double drainage: drainage path H/2, Eq 41)")
     water_compressibility_m2_n: float = key(description="compressibility of water C_w (Tables 1, 3)",
                                             unit="m2/N", gt=0)
     water_unit_weight_n_m3: float = key(description="unit weight of water gamma_w (Tables 2, 4)",
                                         unit="N/m3", gt=0)
 
 
+class Water(_Section):
+    model: Literal["springs", "pressure"] = key(
+        "springs", "pore water as the paper's contact springs (per-particle K_w, Eqs 17-20) or as one pore "
+        "pressure per layer, a field that pushes on grains only through its gradient (docs/method.md s.7)")
+
+
 class Dissipation(_Section):
-    layers: int = key(description="layers of equal thickness, layer 1 at the drained top (Figs 12, 17)", ge=1)
+    layers: int = key(description="layers of equal thickness, layer 1 at the top (Figs 12, 17)", ge=1)
     times_s: list[Annotated[float, Field(gt=0)]] = key(description="stage times after the undrained loading",
                                                        unit="s", min_length=1)
+    mode: Literal["terzaghi", "darcy"] = key(
+        "terzaghi", "terzaghi: each stage's layer pore pressures set to Eq 40 (the paper); darcy: each interval "
+        "one theta-step of Darcy flow between the layers solved with the DEM (a prediction, docs/method.md s.8)")
+    theta: float = key(0.5, "darcy: time weighting of the step, 1 backward Euler, 0.5 Crank-Nicolson", ge=0.5, le=1)
+    balance_tolerance: float = key(
+        1e-3, "darcy: each layer's water-balance residual below this, as a pressure error over u_i "
+        "(|r_L| <= tolerance m_v V_L u_i)", gt=0, lt=0.1)
     pore_pressure_measure: Literal["vertical", "mean"] = key(
         "vertical", "layer pore pressure from the water stress (Eq 36): its zz component or a third of its "
         "trace (Eq 17)")
@@ -194,7 +215,8 @@ class Scene(_Section):
     packing: Packing = key(description="the sample")
     contact: Contact = key(description="contact law")
     load: Load = key(description="loading")
-    fluid: Fluid = key(description="pore water")
+    fluid: Fluid = key(description="pore water and drainage")
+    water: Water = key(Water(), "how the pore water acts on the grains")
     dissipation: Dissipation = key(description="consolidation stages")
     undrained: Undrained = key(Undrained(), "undrained phase")
     dem: Dem = key(Dem(), "DEM numerics")
@@ -205,6 +227,18 @@ class Scene(_Section):
         rows = self.packing.rows
         if self.dissipation.layers > rows:
             raise ValueError(f"dissipation.layers = {self.dissipation.layers} exceeds the {rows} particle rows")
+        k = self.fluid.permeability_m_s
+        d = self.dissipation
+        if isinstance(k, list):
+            if len(k) != d.layers:
+                raise ValueError(f"fluid.permeability_m_s has {len(k)} values for dissipation.layers = {d.layers}: "
+                                 "give one value, or one per layer")
+            if d.mode == "terzaghi" and len(set(k)) > 1:
+                raise ValueError("fluid.permeability_m_s varies by layer, which Terzaghi's solution (dissipation.mode"
+                                 " = \"terzaghi\") cannot represent: use dissipation.mode = \"darcy\"")
+        if d.mode == "darcy" and d.pore_pressure_measure != "vertical":
+            raise ValueError("dissipation.pore_pressure_measure = \"mean\" in darcy mode: the water balance of 1D "
+                             "flow needs the vertical water stress (\"vertical\")")
         mu_c = getattr(self.packing, "compaction_friction", None)
         if mu_c is not None and mu_c > self.contact.friction:
             raise ValueError(f"packing.compaction_friction = {mu_c} is above contact.friction = "
@@ -214,6 +248,11 @@ class Scene(_Section):
     @property
     def n_particles(self) -> int:
         return self.packing.n_particles
+
+    def permeability_layers(self) -> list[float]:
+        """k per layer, layer 1 on top."""
+        k = self.fluid.permeability_m_s
+        return list(k) if isinstance(k, list) else [k] * self.dissipation.layers
 
 
 def scene_keys() -> list[dict]:
@@ -297,18 +336,27 @@ def resolve_path(scene: str) -> Path:
 
 
 def _format_errors(path: Path, error: ValidationError) -> str:
-    lines = [f"scene {path}: {error.error_count()} problem(s)"]
+    """One line per key: pydantic's location names the union member it tried (e.g.
+    'constrained-float'), which is not a key of the file, so those are dropped and the
+    members' messages joined."""
+    problems: dict[str, list[str]] = {}
     for item in error.errors():
-        loc = list(item["loc"])
+        loc = [p for p in item["loc"] if isinstance(p, int) or re.fullmatch(r"[A-Za-z_]\w*", str(p))]
         if loc[:1] == ["packing"] and loc[1:2] in (["lattice"], ["random"]):
-            del loc[1]  # pydantic names the packing kind it tried: not a key of the file
+            del loc[1]  # the packing kind it tried
         name = ".".join(str(p) for p in loc) or "(scene)"
         if item["type"] == "extra_forbidden":
-            lines.append(f"  {name}: unknown key")
+            text = "unknown key"
         elif item["type"] == "missing":
-            lines.append(f"  {name}: missing value")
+            text = "missing value"
+        elif name == "(scene)" or item["type"] == "value_error":
+            text = item["msg"].removeprefix("Value error, ")
         else:
-            lines.append(f"  {name}: {item['msg']} (got {item.get('input')!r})")
+            text = f"{item['msg']} (got {item.get('input')!r})"
+        if text not in problems.setdefault(name, []):
+            problems[name].append(text)
+    lines = [f"scene {path}: {len(problems)} problem(s)"]
+    lines += [f"  {name}: {' or '.join(texts)}" for name, texts in problems.items()]
     return "\n".join(lines)
 
 

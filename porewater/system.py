@@ -83,11 +83,19 @@ class OedometerSystem:
                for i, a in enumerate("xyz") for s in ("lo", "hi")}
         self.engine.fragment("system", newton="on", **box)
 
+    @property
+    def springs(self) -> bool:
+        """The pore water as contact springs (the paper); else as the layers' pressure field."""
+        return self.scene.water.model == "springs"
+
     def set_contacts(self, friction: float) -> None:
         k = self.stiffness
-        self.engine.fragment("contacts", water_state="active" if self.water_active else "",
-                             kn_contact=k.ball_ball_n_m, kt_contact=k.tangential_n_m, friction=friction,
-                             skin_m=self.scene.dem.neighbor_skin_fraction * self.radius_m)
+        common = dict(kn_contact=k.ball_ball_n_m, kt_contact=k.tangential_n_m, friction=friction,
+                      skin_m=self.scene.dem.neighbor_skin_fraction * self.radius_m)
+        if self.springs:
+            self.engine.fragment("contacts", water_state="active" if self.water_active else "", **common)
+        else:
+            self.engine.fragment("contacts_solid", **common)
 
     def define_styles(self, walls, friction: float | None = None) -> None:
         """Everything after atoms and box: the same on a fresh build and on a restore."""
@@ -96,6 +104,7 @@ class OedometerSystem:
         self.set_contacts(s.contact.friction if friction is None else friction)
         if s.load.gravity_m_s2 > 0:  # a scene without gravity gets no gravity fix
             e.fragment("gravity", gravity_m_s2=s.load.gravity_m_s2, density_kg_m3=s.packing.density_kg_m3)
+        e.fragment("pressure", layers=s.dissipation.layers)  # the layers' boundaries (and field)
         e.fragment("walls", **dict(zip(WALLS, walls)), kn_contact=self.stiffness.ball_wall_n_m,
                    wall_water=self.stiffness.wall_water_option(), gain=s.dem.servo_gain,
                    vmax=1e-3 * self.radius_m / self.timestep(0.0),
@@ -104,9 +113,10 @@ class OedometerSystem:
         e.fragment("equilibrium_criterion", unbalanced_ratio=s.dem.unbalanced_ratio,
                    servo_tolerance=s.dem.servo_tolerance)
         e.fragment("equilibrium", check_every=s.dem.check_every)
-        e.fragment("measures")
-        if self.water_active:
-            e.fragment("layers")
+        if self.springs:
+            e.fragment("measures")
+            if self.water_active:
+                e.fragment("layers")
         self.set_timestep()
 
     def set_equilibrium_criterion(self, unbalanced_ratio: float, servo_tolerance: float) -> None:
@@ -178,10 +188,31 @@ class OedometerSystem:
         self.engine.command(f"timestep {self.dt:.10g}")
 
     def activate_water(self, walls_m) -> None:
-        """Water elements from now on: x0 recorded at this state, layers assigned."""
+        """Water from now on: x0 recorded at this state (the water's reference and the layer
+        boundaries' bands), layers assigned."""
         self.engine.command("activate_water")
         self.water_active = True
         self.assign_layers(walls_m)
+
+    def record_reference(self) -> None:
+        """x0 and the walls' reference at this state, without water: the layer boundaries
+        then measure each layer's strain from here (the dry calibration)."""
+        self.engine.command("activate_water")
+
+    def set_layer_pressures(self, p_pa) -> None:
+        """The field's pore pressure per layer, layer 1 on top (water.model = "pressure")."""
+        self.engine.command("fix_modify pressure pressure " + " ".join(f"{float(v)!r}" for v in p_pa))
+
+    def layer_boundaries(self) -> np.ndarray:
+        """The N + 1 layer boundaries (m), top wall first: each interface moves with the mean
+        displacement of the grains within one radius of it at activation (docs/method.md s.7)."""
+        n = self.scene.dissipation.layers
+        return np.array([self.engine.lmp.numpy.extract_fix("pressure", 0, 1, i) for i in range(n + 1)])
+
+    def layer_volumes(self, walls_m) -> np.ndarray:
+        """Each layer's volume (m3) between its boundaries and the lateral walls."""
+        area = (walls_m[1] - walls_m[0]) * (walls_m[3] - walls_m[2])
+        return -np.diff(self.layer_boundaries()) * area
 
     def assign_layers(self, walls_m) -> None:
         """Layer 1 next to the drained top boundary; equal thickness; by centre height."""
@@ -189,7 +220,8 @@ class OedometerSystem:
         z = self.engine.atoms("x")[:, 2]
         depth = (walls_m[5] - z) / (walls_m[5] - walls_m[4])
         self.engine.atoms("i_layer")[:] = np.clip((depth * n).astype(int) + 1, 1, n)
-        self.engine.fragment("layers")
+        if self.springs:
+            self.engine.fragment("layers")
 
     def set_water_stiffness(self, k_w_layers) -> None:
         """K_w per layer (layer 1 on top) on the local atoms; ghosts refresh on the next run."""
@@ -242,19 +274,20 @@ class OedometerSystem:
     def grain_volume(self) -> float:
         return self.scene.n_particles * self.particle_volume_m3
 
-    def _in_measure(self, sums: np.ndarray) -> np.ndarray:
-        """Eq 36 sums in the scene's measure: zz (vertical) or a third of the trace (mean)."""
-        if self.scene.dissipation.pore_pressure_measure == "vertical":
+    def _in_measure(self, sums: np.ndarray, measure: str | None = None) -> np.ndarray:
+        """Eq 36 sums in a measure (the scene's by default): zz (vertical) or a third of the
+        trace (mean)."""
+        if (measure or self.scene.dissipation.pore_pressure_measure) == "vertical":
             return sums[..., 2]
         return sums[..., :3].sum(axis=-1) / 3.0
 
-    def layer_pore_pressure(self, porosity: float) -> np.ndarray:
-        """Layer means of u_m = (1 - n) / V_m * sum (Eq 36), Pa."""
+    def layer_pore_pressure(self, porosity: float, measure: str | None = None) -> np.ndarray:
+        """Layer means of the springs' u_m = (1 - n) / V_m * sum (Eq 36), Pa."""
         sums = self.engine.compute_array("layer_sums")
         counts = sums[:, 3]
         if np.any(counts == 0):
             raise EngineError(f"[{self.engine.phase}] a layer holds no particle: {counts}")
-        return (1.0 - porosity) / self.particle_volume_m3 * self._in_measure(sums) / counts
+        return (1.0 - porosity) / self.particle_volume_m3 * self._in_measure(sums, measure) / counts
 
     def sample_pore_pressure(self, porosity: float) -> float:
         sums = np.array(self.engine.lmp.numpy.extract_compute("sample_sums", 0, 1), copy=True)
@@ -266,11 +299,16 @@ class OedometerSystem:
         axes = 0.5 * (np.asarray(stress_pa)[0::2] + np.asarray(stress_pa)[1::2])
         return float(axes[2] if self.scene.dissipation.pore_pressure_measure == "vertical" else axes.mean())
 
-    def dump(self, path: Path, porosity: float) -> None:
-        """Stage-end dump that OVITO opens as it is: per-particle K_w, u_m (Eq 36), layer."""
-        measure = self.scene.dissipation.pore_pressure_measure
-        expression = ("c_water_stress[3]" if measure == "vertical"
-                      else "(c_water_stress[1] + c_water_stress[2] + c_water_stress[3]) / 3.0")
-        self.engine.fragment("dump", measure=measure, porosity=porosity, stress_expression=expression)
+    def dump(self, path: Path, porosity: float, layer_pressure_pa=None) -> None:
+        """Stage-end dump that OVITO opens as it is: per-particle K_w, pore pressure (u_m of
+        Eq 36 for springs, its layer's p for the field), layer."""
+        if self.springs:
+            measure = self.scene.dissipation.pore_pressure_measure
+            expression = ("c_water_stress[3]" if measure == "vertical"
+                          else "(c_water_stress[1] + c_water_stress[2] + c_water_stress[3]) / 3.0")
+            self.engine.fragment("dump", measure=measure, porosity=porosity, stress_expression=expression)
+        else:
+            expression = " + ".join(f"(i_layer == {l}) * {float(p)!r}" for l, p in enumerate(layer_pressure_pa, 1))
+            self.engine.fragment("dump_field", expression=expression)
         Path(path).parent.mkdir(parents=True, exist_ok=True)
         self.engine.command(f"write_dump all custom {path} id type x y z radius d_kw v_pore_pressure i_layer")

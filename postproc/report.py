@@ -1,5 +1,5 @@
 """Writes a finished run's outputs from its records: calibration.json, stages.csv,
-layers.csv, summary.json and the Fig 14/15 analogues. Files are replaced atomically."""
+layers.csv, summary.json and the figures. Files are replaced atomically."""
 from __future__ import annotations
 
 import json
@@ -31,20 +31,33 @@ def write_csv(path: Path, frame: pd.DataFrame) -> None:
     _atomic(Path(path), lambda p: frame.to_csv(p, index=False, float_format="%.10g"))
 
 
-def summarize(stages: pd.DataFrame, layers: pd.DataFrame, s_final_m: float, extra: dict) -> dict:
+def summarize(stages: pd.DataFrame, layers: pd.DataFrame, s_final_m: float, floor: float, extra: dict) -> dict:
+    """Settlement errors against Terzaghi (fractions of s_f; None where Terzaghi does not apply,
+    a layered soil) and the layers' pore pressures against their Terzaghi values: absolute, in
+    units of u0, and relative only where the target is above the floor (a relative error on a
+    target near zero informs no one)."""
     err = (stages["settlement_m"] - stages["settlement_terzaghi_m"]).abs() / s_final_m
+    has_terzaghi = bool(err.notna().all())
     late = stages["time_factor"] >= 0.2
     abs_err = (layers["u_ratio"] - layers["u_target_ratio"]).abs()
     layer_err = abs_err / layers["u_target_ratio"]
+    above_floor = layers["u_target_ratio"] > floor
     by_tolerance = layers["stop"] == "tolerance"
     by_floor = layers["stop"] == "floor"
+
+    def largest(values):
+        values = values.dropna()
+        return float(values.max()) if len(values) else None
+
     return {
-        "settlement_rms_error": float(np.sqrt(np.mean(err**2))),
-        "settlement_max_error": float(err.max()),
-        "settlement_max_error_tv_ge_0_2": float(err[late].max()) if late.any() else None,
-        "layer_u_max_error": float(layer_err.max()),  # all layers, flagged ones included
-        "layer_u_max_error_tolerance": float(layer_err[by_tolerance].max()) if by_tolerance.any() else None,
-        "layer_u_max_abs_error_floor": float(abs_err[by_floor].max()) if by_floor.any() else None,
+        "settlement_rms_error": float(np.sqrt(np.mean(err**2))) if has_terzaghi else None,
+        "settlement_max_error": float(err.max()) if has_terzaghi else None,
+        "settlement_max_error_tv_ge_0_2": largest(err[late]) if has_terzaghi else None,
+        "layer_u_max_abs_error": largest(abs_err),
+        "layer_u_max_rel_error_above_floor": largest(layer_err[above_floor]),
+        "layer_u_max_error": largest(layer_err),  # deprecated (docs/outputs): relative even on targets near 0
+        "layer_u_max_error_tolerance": largest(layer_err[by_tolerance]),
+        "layer_u_max_abs_error_floor": largest(abs_err[by_floor]),
         "layers_best_attainable": int((layers["stop"] == "best_attainable").sum()),
         "layers_total": int(len(layers)),
         "s_final_m": s_final_m,
@@ -58,6 +71,7 @@ def write_outputs(out: Path, calibration: dict, stages: pd.DataFrame, layers: pd
     write_json(out / "calibration.json", calibration)
     write_csv(out / "stages.csv", stages)
     write_csv(out / "layers.csv", layers)
-    plots.settlement(stages, summary["s_final_m"], out / "settlement.png")
+    plots.settlement(stages, calibration, summary["s_final_m"], out / "settlement.png")
     plots.layer_pore_pressure(layers, calibration, out / "pore_pressure.png")
+    plots.isochrones(layers, calibration, out / "isochrones.png")
     write_json(out / "summary.json", summary)  # last: its presence marks a finished run

@@ -83,7 +83,8 @@ def _series_average(x1, x2, time_factor_tv: float) -> np.ndarray:
     x1, x2 = np.asarray(x1, float), np.asarray(x2, float)
     m = _modes()
     weights = (np.cos(np.outer(x1, m)) - np.cos(np.outer(x2, m))) / (np.outer(x2 - x1, m))
-    return weights @ (2.0 / m * np.exp(-m**2 * time_factor_tv))
+    # summed as layer_average_ratio sums one layer: the same numbers to the last bit
+    return np.sum(2.0 / m * np.exp(-m**2 * time_factor_tv) * weights, axis=1)
 
 
 def layer_targets(bounds_depth, time_factor_tv: float, drainage: str) -> np.ndarray:
@@ -117,7 +118,7 @@ def equal_layer_bounds(layers: int) -> np.ndarray:
     """Depth fractions 0, 1/N, ..., 1 of N equal-thickness layers."""
     if layers < 1:
         raise ValueError(f"need at least one layer, got {layers}")
-    return np.linspace(0.0, 1.0, layers + 1)
+    return np.arange(layers + 1) / layers
 
 
 def final_settlement(m_v_m2_n: float, u_initial_pa: float, height_m: float) -> float:
