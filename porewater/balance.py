@@ -7,7 +7,9 @@ unknowns x (the layers' pore pressures, or log beta of their water stiffness for
 
 D the layers' pore-volume decrease over the step (from their boundaries), u their pore
 pressure, W = n V C_w the water's storage, T the Darcy transmissibility (Q = T u). The
-undrained loading is the same balance with dt = 0 and u_old = 0.
+undrained loading is the same balance with dt = 0 and u_old = 0. What a step leaves of its
+residual (within the tolerance) is carried into the next one, so the balance of the whole run
+closes to the last step's residual, not to the sum of all of them.
 
 The solver keeps a linear model of the DEM's response, D(x) and u(x) with Jacobians JD and
 JU, carried from step to step and updated by Broyden's secant rule at every trial; for the
@@ -30,6 +32,7 @@ class Step:
     transmissibility: np.ndarray  # T (N x N, m3/(s Pa))
     water_storage: np.ndarray  # W_L = n V_L C_w (N, m3/Pa)
     u_old_pa: np.ndarray
+    carried_m3: np.ndarray | None = None  # the earlier steps' residuals, summed per layer
 
     def outflow_m3(self, u_pa) -> np.ndarray:
         """Net Darcy outflow of each layer over the step (m3), theta-weighted."""
@@ -37,7 +40,9 @@ class Step:
         return self.dt_s * (self.theta * (t @ u_pa) + (1.0 - self.theta) * (t @ self.u_old_pa))
 
     def residual(self, volume_decrease_m3, u_pa) -> np.ndarray:
-        return volume_decrease_m3 - self.water_storage * (u_pa - self.u_old_pa) - self.outflow_m3(u_pa)
+        """The balance of the run so far: this step's plus what the earlier ones left."""
+        r = volume_decrease_m3 - self.water_storage * (u_pa - self.u_old_pa) - self.outflow_m3(u_pa)
+        return r if self.carried_m3 is None else r + self.carried_m3
 
     def jacobian(self, jd, ju) -> np.ndarray:
         """d r / d x for the model D(x), u(x)."""

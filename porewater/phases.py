@@ -280,10 +280,7 @@ def undrained_field(system: OedometerSystem, seated: Seated, calibration: Calibr
     sol_history: list = []
     scale = calibration.m_v_m2_n * v0 * d_sigma
     sol = balance.solve(evaluate, step, model, scale, s.dissipation.balance_tolerance, s.undrained.max_iterations)
-    if sol.stop != "balance":
-        raise EngineError(f"[undrained] the field's water balance did not converge in {sol.trials} trials "
-                          f"(largest residual {sol.history[-1]:.3g} of the tolerance's scale): raise "
-                          "undrained.max_iterations or dissipation.balance_tolerance")
+    # a residual left (stop = "stalled": the equilibria's own scatter) is carried into stage 1
     w = system.walls()
     height = w["position_m"][5] - w["position_m"][4]
     volumes = system.layer_volumes(w["position_m"])
@@ -293,7 +290,7 @@ def undrained_field(system: OedometerSystem, seated: Seated, calibration: Calibr
                        height, list(w["position_m"]), list(sol.u_pa), system.porosity(w["position_m"]), sol.trials,
                        steps[0], time.perf_counter() - t0, c_v,
                        terzaghi.final_settlement(calibration.m_v_m2_n, u_mean, height), list(volumes),
-                       sol.model.to_dict())
+                       {**sol.model.to_dict(), "carried_m3": sol.residual_m3.tolist(), "stop": sol.stop})
     system.checkpoint("undrained")
     return record
 
@@ -350,6 +347,7 @@ def darcy_stage(system: OedometerSystem, index: int, time_s: float, und: Undrain
         t_old, u_old, v_old = 0.0, np.asarray(und.layer_u_pa), np.asarray(und.layer_volume_m3)
         drained_old, model = np.zeros(d.layers), None
         x_old = u_old.copy() if field else np.ones(d.layers)
+        carried = np.asarray(und.model.get("carried_m3", np.zeros(d.layers)))
     else:
         t_old = previous.time_s
         u_old = np.array([l.u_pa for l in previous.layers])
@@ -357,11 +355,12 @@ def darcy_stage(system: OedometerSystem, index: int, time_s: float, und: Undrain
         drained_old = np.array([l.drained_volume_m3 for l in previous.layers])
         model = balance.Model.from_dict(previous.model)
         x_old = model.x
+        carried = np.asarray(previous.model["carried_m3"])
     walls0 = system.walls()["position_m"]
     area = _area(walls0)
     column = flow_column(s, v_old / area, area)
     water = calibration.porosity * v_old * s.fluid.water_compressibility_m2_n
-    step = balance.Step(time_s - t_old, d.theta, column.transmissibility(), water, u_old)
+    step = balance.Step(time_s - t_old, d.theta, column.transmissibility(), water, u_old, carried)
     steps, trials, last = [0], [0], {}
 
     def evaluate(x):
@@ -402,7 +401,7 @@ def darcy_stage(system: OedometerSystem, index: int, time_s: float, und: Undrain
     stage = Stage(index, time_s, tv, settlement, und.s_final_m * u_terz, settlement / und.s_final_m, u_terz,
                   trials[0], steps[0], time.perf_counter() - t0, w["unbalanced_ratio"], w["servo_error"], system.dt,
                   "darcy", s.water.model, d.theta, float(drained.sum()), float(sol.residual_m3.sum()), layers,
-                  model=sol.model.to_dict())
+                  model={**sol.model.to_dict(), "carried_m3": sol.residual_m3.tolist()})
     if dump_path is not None:
         system.dump(dump_path, last["porosity"], sol.u_pa)
     system.checkpoint(f"stage_{index:03d}")

@@ -113,7 +113,7 @@ class Stage(Record):
     water_model: str = "springs"
     theta: float = float("nan")  # darcy only
     drained_volume_m3: float = float("nan")  # darcy: through the drained faces since t = 0
-    balance_residual_m3: float = float("nan")  # darcy: the sum of the layers' water-balance residuals
+    balance_residual_m3: float = float("nan")  # darcy: the run's water balance so far, summed over the layers
     layers: list[Layer] = field(default_factory=list)
     jacobian: list[list[float]] = field(default_factory=list)  # terzaghi, springs: the layer solver's
     model: dict = field(default_factory=dict)  # darcy: the balance's response model

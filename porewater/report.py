@@ -48,7 +48,7 @@ def write_report(ctx: "RunContext", wall_s: float) -> dict:
         fv_err = np.abs(stage_rows["settlement_m"] - stage_rows["settlement_fv_m"]) / s_final
         extra["settlement_fv_max_error"] = float(fv_err.max())
         extra["settlement_fv_rms_error"] = float(np.sqrt(np.mean(fv_err**2)))
-        extra["mass_balance_error"] = mass_balance_error(stages, undrained, s_final, calibration, scene)
+        extra["mass_balance_error"] = mass_balance_error(stages, undrained, s_final)
         extra["layers_stalled"] = int((layer_rows["stop"] == "stalled").sum())
     for frame, optional in ((stage_rows, OPTIONAL_STAGE_COLUMNS), (layer_rows, OPTIONAL_LAYER_COLUMNS)):
         empty = [c for c in optional if c in frame and frame[c].isna().all()]
@@ -105,28 +105,25 @@ def _storage(scene: Scene, calibration: Calibration, undrained: Undrained) -> tu
 def fv_undrained(scene: Scene, calibration: Calibration, undrained: Undrained) -> np.ndarray:
     """The finite-volume model's own undrained pressures for the run's increment."""
     storage, water, _ = _storage(scene, calibration, undrained)
-    return fv.undrained_pressure(storage, water, undrained.increment_pa)
+    return fv.undrained_pressure(storage, water, scene.load.stress_increment_pa)
 
 
 def finite_volume_reference(scene: Scene, calibration: Calibration, undrained: Undrained, times_s) -> fv.Result:
     """The finite-volume solution of the same discretisation (layers, theta, times), from its
     own undrained state: the independent check of darcy mode."""
     storage, water, column = _storage(scene, calibration, undrained)
-    u0 = fv.undrained_pressure(storage, water, undrained.increment_pa)
+    u0 = fv.undrained_pressure(storage, water, scene.load.stress_increment_pa)
     return fv.solve(storage, water, column, u0, times_s, scene.dissipation.theta)
 
 
-def mass_balance_error(stages, undrained: Undrained, s_final_m: float, calibration: Calibration, scene: Scene) -> float:
-    """|net drained volume - (settlement A + the water's expansion)| / (s_f A): the water
-    balance's residuals summed over every layer and stage."""
+def mass_balance_error(stages, undrained: Undrained, s_final_m: float) -> float:
+    """|net drained volume - (pore-volume decrease - the water's compression)| / (s_f A) over
+    the whole run: the water balance's residual left at the end (each step carries the
+    residual the earlier ones left, docs/method.md s.8); the field's undrained loading counts,
+    the springs' (calibrated to B, not balanced) does not."""
     w = undrained.walls_m
     area = (w[1] - w[0]) * (w[3] - w[2])
-    last = stages[-1]
-    u_end = np.array([l.u_pa for l in last.layers])
-    volumes = np.asarray(undrained.layer_volume_m3)
-    expansion = float(np.sum(calibration.porosity * volumes * scene.fluid.water_compressibility_m2_n
-                             * (np.asarray(undrained.layer_u_pa) - u_end)))
-    return abs(last.drained_volume_m3 - (last.settlement_m * area + expansion)) / (s_final_m * area)
+    return abs(float(np.sum(stages[-1].model["carried_m3"]))) / (s_final_m * area)
 
 
 def _chain_columns(scene: Scene, chain, undrained: Undrained, stage_rows: pd.DataFrame, layer_rows: pd.DataFrame):

@@ -150,7 +150,8 @@ class Dissipation(_Section):
     mode: Literal["terzaghi", "darcy"] = key(
         "terzaghi", "terzaghi: each stage's layer pore pressures set to Eq 40 (the paper); darcy: each interval "
         "one theta-step of Darcy flow between the layers solved with the DEM (a prediction, docs/method.md s.8)")
-    theta: float = key(0.5, "darcy: time weighting of the step, 1 backward Euler, 0.5 Crank-Nicolson", ge=0.5, le=1)
+    theta: float = key(0.55, "darcy: time weighting of the step, 1 backward Euler, 0.5 Crank-Nicolson (0.55: a "
+                       "little damping of the stiff modes Crank-Nicolson leaves oscillating)", ge=0.5, le=1)
     balance_tolerance: float = key(
         1e-3, "darcy: each layer's water-balance residual below this, as a pressure error over u_i "
         "(|r_L| <= tolerance m_v V_L u_i)", gt=0, lt=0.1)

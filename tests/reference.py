@@ -70,3 +70,52 @@ def pressure_field(x, x0, radius, walls, walls0, pressures):
     loads = np.array([walls[3] - walls[2]] * 2 + [walls[1] - walls[0]] * 2 + [0.0, 0.0]) * layer_load
     loads[4], loads[5] = p[-1] * area, p[0] * area
     return force, loads, boundaries, member
+
+
+def lattice_column_storage(rows, layers, k_bb, k_bw, column_area_m2, columns):
+    """The pressure field's storage of a simple-cubic lattice, assembled contact by contact
+    (independently of postproc.finite_volume): row r (0 = top) belongs to the layer of its
+    centre's depth; the contact above row 0 and below the last row are wall contacts; a
+    contact carries sigma minus the mean of its two sides' layer pressures (a wall contact its
+    one row's), and its compression goes half to each side's layer. Returns S (m3/Pa) with
+    dV_L = -sum_j S_Lj dp_j."""
+    layer_of = [min(int((r + 0.5) / rows * layers), layers - 1) for r in range(rows)]
+    s = np.zeros((layers, layers))
+    for c in range(rows + 1):  # contact c lies between rows c - 1 and c
+        sides = [layer_of[c - 1]] if c == rows else [layer_of[c]] if c == 0 else [layer_of[c - 1], layer_of[c]]
+        k = k_bw if len(sides) == 1 else k_bb
+        load = np.zeros(layers)  # d(force) / d(p_j) on this contact, per column: -A_col / len(sides) each
+        for side in sides:
+            load[side] += column_area_m2 / len(sides)
+        for side in sides:  # compression share to each side's layer, times the columns' count
+            s[side] += columns * column_area_m2 * load / k / len(sides)
+    return s
+
+
+def darcy_finite_volume(storage, porosity, thickness_m, permeability_m_s, area_m2, gamma_w, c_w, drainage,
+                        d_sigma_pa, times_s, theta):
+    """Theta-steps of the layers' water balance, by dense solves (the independent reference of
+    tests/test_darcy.py). Returns the undrained pressures and the settlement at each time."""
+    h = np.asarray(thickness_m, float)
+    k = np.broadcast_to(np.asarray(permeability_m_s, float), h.shape)
+    n = len(h)
+    w = np.diag(porosity * h * area_m2 * c_w)
+    t = np.zeros((n, n))
+    for i in range(n - 1):  # two half layers' resistances in series
+        g = area_m2 / gamma_w / (0.5 * h[i] / k[i] + 0.5 * h[i + 1] / k[i + 1])
+        t[i, i] += g
+        t[i + 1, i + 1] += g
+        t[i, i + 1] -= g
+        t[i + 1, i] -= g
+    if drainage in ("top", "both"):
+        t[0, 0] += area_m2 / gamma_w / (0.5 * h[0] / k[0])
+    if drainage in ("bottom", "both"):
+        t[-1, -1] += area_m2 / gamma_w / (0.5 * h[-1] / k[-1])
+    u0 = np.linalg.solve(storage + w, storage @ np.full(n, d_sigma_pa))
+    u, t_old, settlement = u0.copy(), 0.0, []
+    for t_new in times_s:
+        dt = t_new - t_old
+        u = np.linalg.solve(storage + w + theta * dt * t, (storage + w - (1 - theta) * dt * t) @ u)
+        settlement.append(np.sum(storage @ (u0 - u)) / area_m2)
+        t_old = t_new
+    return u0, np.array(settlement)

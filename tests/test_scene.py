@@ -134,3 +134,21 @@ def test_compaction_friction_instead_of_a_porosity_target(tmp_path):
     scene_file.write_text(text.replace("porosity_target = 0.45", "compaction_friction = 0.8"))
     with pytest.raises(SceneError, match=r"packing.compaction_friction = 0.8 is above contact.friction = 0.5"):
         load_scene(str(scene_file))
+
+
+@pytest.mark.parametrize("override, words", [
+    ("fluid.drainage=none", ["fluid.drainage", "'top', 'bottom' or 'both'"]),
+    ("fluid.permeability_m_s=[1e-10,1e-10]", ["fluid.permeability_m_s", "2 values", "dissipation.layers = 5"]),
+    ("dissipation.pore_pressure_measure=mean", ["pore_pressure_measure", "vertical"]),
+    ("fluid.permeability_m_s=inf", ["fluid.permeability_m_s", "finite"]),
+])
+def test_bad_darcy_input_names_the_key(override, words):
+    with pytest.raises(SceneError) as err:
+        load_scene("mini_predictive", [override])
+    for w in words:
+        assert w in str(err.value)
+
+
+def test_a_layered_soil_has_no_terzaghi_mode():
+    with pytest.raises(SceneError, match="cannot represent"):
+        load_scene("mini_predictive", ["dissipation.mode=terzaghi", "fluid.permeability_m_s=[1e-10,1e-10,1e-10,2e-10,2e-10]"])

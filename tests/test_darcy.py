@@ -1,0 +1,124 @@
+"""Darcy mode on the lattice against a finite-volume solution of the same discretisation,
+written here independently of the code under test (tests/reference.py): the same layers,
+theta and times, the storage of the spring chain (a contact between two layers follows the
+mean of their pressures). The pressure field must agree to 0.5 % of s_f at every stage, for
+either or both drained faces and a layered permeability; the springs to 1 %."""
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from porewater.scene import DECKS, load_scene
+from reference import darcy_finite_volume, lattice_column_storage
+
+pytestmark = pytest.mark.slow  # end-to-end runs (make test-fast leaves them out)
+ROOT = DECKS.parent
+
+
+def run(tmp_path_factory, name, *sets):
+    out = tmp_path_factory.mktemp(name)
+    args = [sys.executable, str(ROOT / "run.py"), "mini_predictive", "--out", str(out)]
+    for s in sets:
+        args += ["--set", s]
+    r = subprocess.run(args, capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stderr
+    scene = load_scene("mini_predictive", list(sets))
+    undrained = json.loads((out / "state" / "undrained.json").read_text())["record"]
+    return {"scene": scene, "out": out, "stderr": r.stderr, "undrained": undrained,
+            "calibration": json.loads((out / "calibration.json").read_text()),
+            "summary": json.loads((out / "summary.json").read_text()),
+            "stages": pd.read_csv(out / "stages.csv"), "layers": pd.read_csv(out / "layers.csv")}
+
+
+def reference(result):
+    """The independent finite-volume settlement of the run's own discretisation."""
+    s, cal, und = result["scene"], result["calibration"], result["undrained"]
+    nx, ny, nz = s.packing.lattice
+    kb, kwall = s.contact.ball_normal_stiffness_n_m, s.contact.wall_normal_stiffness_n_m
+    w = und["walls_m"]
+    area = (w[1] - w[0]) * (w[3] - w[2])
+    storage = lattice_column_storage(nz, s.dissipation.layers, kb / 2, kb * kwall / (kb + kwall), area / (nx * ny),
+                                     nx * ny)
+    thickness = np.asarray(und["layer_volume_m3"]) / area  # the layers as the undrained state left them
+    return darcy_finite_volume(storage, cal["porosity"], thickness, s.permeability_layers(), area,
+                               s.fluid.water_unit_weight_n_m3, s.fluid.water_compressibility_m2_n, s.fluid.drainage,
+                               s.load.stress_increment_pa, s.dissipation.times_s, s.dissipation.theta)
+
+
+CASES = {
+    "top": [],
+    "bottom": ["fluid.drainage=bottom"],
+    "both": ["fluid.drainage=both"],
+    "layered": ["fluid.permeability_m_s=[1e-10,1e-10,3e-10,3e-10,3e-10]"],
+}
+
+
+@pytest.fixture(scope="module", params=list(CASES))
+def field(request, tmp_path_factory):
+    return run(tmp_path_factory, f"field_{request.param}", *CASES[request.param])
+
+
+def test_the_field_equals_the_finite_volume_solution(field):
+    u0, settlement = reference(field)
+    s_f = field["summary"]["s_final_m"]
+    dem = field["stages"]["settlement_m"].to_numpy()
+    assert np.abs(dem - settlement).max() <= 5e-3 * s_f
+    # the undrained field: each layer's water compression equals its pore-volume decrease
+    np.testing.assert_allclose(field["undrained"]["layer_u_pa"], u0, rtol=2e-3)
+    # the report's own reference (postproc.finite_volume) says the same
+    np.testing.assert_allclose(field["stages"]["settlement_fv_m"], settlement, rtol=1e-9, atol=1e-6 * s_f)
+
+
+def test_the_water_balance_closes(field):
+    assert field["summary"]["mass_balance_error"] < 1e-3
+    assert (field["layers"]["stop"] == "balance").all()
+    # what drained through the faces is the settlement plus the water's own expansion
+    last = field["stages"].iloc[-1]
+    assert last["drained_volume_m3"] > 0.9 * field["summary"]["s_final_m"] * 0.018**2
+
+
+def test_drainage_sets_which_layers_drain_first(field):
+    first = field["layers"].query("stage == 1").sort_values("layer")["u_ratio"].to_numpy()
+    drainage = field["scene"].fluid.drainage
+    if drainage == "bottom":
+        assert first[-1] < 0.8 and first[0] > 0.95
+    elif drainage == "both":
+        assert first[0] < 0.8 and first[-1] < 0.8 and first[2] > 0.95
+    else:
+        assert first[0] < 0.8 and first[-1] > 0.95
+
+
+def test_terzaghi_applies_only_to_a_uniform_soil(field):
+    st, summary = field["stages"], field["summary"]
+    if field["scene"].fluid.permeability_m_s == 1e-10:
+        d = field["calibration"]["height_m"] / (2 if field["scene"].fluid.drainage == "both" else 1)
+        c_v = field["calibration"]["c_v_m2_s"]
+        np.testing.assert_allclose(st["time_factor"], c_v * st["time_s"] / d**2, rtol=1e-9)  # Eq 41
+        # what the DEM misses of Terzaghi is the discretisation's own error (5 layers, these steps)
+        fv_error = np.abs(st["settlement_fv_m"] - st["settlement_terzaghi_m"]).max() / summary["s_final_m"]
+        assert summary["settlement_max_error"] == pytest.approx(fv_error, abs=5e-3)
+    else:
+        assert st["U_terzaghi"].isna().all() and summary["settlement_rms_error"] is None
+
+
+def test_the_field_b_is_the_1d_undrained_value(field):
+    """The field's undrained pressure is an outcome of C_w and the skeleton: B = 1/(1 + n C_w / m_v)
+    (Eq 23 in 1D), here to the spread of the consistent storage's layer values."""
+    cal, und = field["calibration"], field["undrained"]
+    assert und["u_measured_pa"] / und["increment_pa"] == pytest.approx(cal["b_value_1d"], rel=5e-4)
+
+
+def test_the_springs_equal_the_finite_volume_solution_to_one_percent(tmp_path_factory):
+    """Two rows per layer (one row cannot hold a layer's pressure against its neighbours'
+    series contacts, Eq 18) and backward Euler (the springs cannot follow Crank-Nicolson's
+    negative overshoots)."""
+    springs = run(tmp_path_factory, "springs", "water.model=springs", "packing.lattice=[6,6,10]",
+                  "dissipation.theta=1.0", "dissipation.times_s=[40,160,400,800,1600,2800,4800,12000]")
+    _, settlement = reference(springs)
+    s_f = springs["summary"]["s_final_m"]
+    assert np.abs(springs["stages"]["settlement_m"].to_numpy() - settlement).max() <= 1e-2 * s_f
+    assert springs["summary"]["mass_balance_error"] < 1e-3
+    assert springs["layers"]["k_w_n_m"].notna().all()
