@@ -131,6 +131,37 @@ def run_case(n: int, target: float, seed: int, load: bool, max_steps: int) -> di
     return row
 
 
+def run_baseline(n: int, target: float, seed: int) -> dict:
+    """The old protocol (porewater/phases.py::_pack_random: insertion at 0.8, 1D compaction with a
+    brentq-searched friction, re-seating), on the mini_dense scene resized, without gravity, then
+    the scene's seat phase."""
+    from porewater.phases import Oedometer
+    from porewater.scene import load_scene
+
+    b = BASES[n]
+    scene = load_scene("mini_dense", [f"packing.n_particles={n}", f"packing.base_m=[{b},{b}]",
+                                      f"packing.porosity_target={target}", f"packing.seed={seed}",
+                                      "load.gravity_m_s2=0.0", "dem.unbalanced_ratio=1e-4"])
+    row = {"n": n, "base_mm": b * 1e3, "target": target, "seed": seed, "protocol": "old compaction"}
+    with tempfile.TemporaryDirectory() as tmp:
+        oed = Oedometer(scene, Path(tmp))
+        t0 = time.perf_counter()
+        try:
+            pack_s = oed.pack()
+            seated = oed.seat()
+        except Exception as exc:  # the old protocol's own errors (no friction meets the target)
+            row.update(status="failed", gen_s=time.perf_counter() - t0, error=str(exc).splitlines()[0])
+            oed.engine.close()
+            return row
+        x, r = oed.engine.gather("x", 3), oed.engine.gather("radius", 1)
+        row.update(status="seated", gen_s=pack_s, seat_steps=oed.engine.step, seat_s=seated.wall_s,
+                   porosity=seated.porosity, core=core_porosity(x, r, seated.walls_m),
+                   compactions=len(oed.packing_trials), friction=oed.compaction_friction,
+                   total_s=time.perf_counter() - t0, **coordination(x, r, seated.walls_m))
+        oed.engine.close()
+    return row
+
+
 def fmt(row: dict) -> str:
     head = f"| {row['n']} | {row['base_mm']:.0f} | {row['target']:.3f} | {row['seed']} | "
     if row["status"] == "unreachable":
@@ -141,6 +172,15 @@ def fmt(row: dict) -> str:
     mv = f"{row['m_v_m2_mn']:.4f}" if "m_v_m2_mn" in row else ""
     return (head + "seated | " + gen + f"{row['seat_steps']} | {row['seat_s']:.1f} | {row['porosity']:.4f} | "
             f"{row['core']:.4f} | {row['z']:.2f} / {row['z_nonrattler']:.2f} ({100 * row['rattlers']:.0f} %) | {mv} |")
+
+
+def fmt_baseline(row: dict) -> str:
+    head = f"| {row['n']} | {row['base_mm']:.0f} | {row['target']:.3f} | {row['seed']} | "
+    if row["status"] != "seated":
+        return head + f"old protocol failed: {row['error']} | {row['gen_s']:.1f} |"
+    return (head + f"old protocol ({row['compactions']} compactions, friction {row['friction']:.3f}) | "
+            f"{row['gen_s']:.1f} | | | {row['seat_steps']} (all) | {row['seat_s']:.1f} | {row['porosity']:.4f} | "
+            f"{row['core']:.4f} | {row['z']:.2f} / {row['z_nonrattler']:.2f} ({100 * row['rattlers']:.0f} %) | |")
 
 
 HEADER = ("| N | base mm | target | seed | status | generator s | H / d | core after gen | seat steps | seat s | "
@@ -155,6 +195,8 @@ def main() -> None:
     parser.add_argument("--load", action="store_true", help="also the dry 1D load of +0.1 MPa (m_v)")
     parser.add_argument("--max-steps", type=int, default=400_000)
     parser.add_argument("--json", type=Path)
+    parser.add_argument("--baseline", action="store_true",
+                        help="also the old compaction protocol, interleaved (same N, base, target, seed)")
     args = parser.parse_args()
     rows = []
     print(HEADER, flush=True)
@@ -164,6 +206,10 @@ def main() -> None:
                 row = run_case(n, target, seed, args.load, args.max_steps)
                 rows.append(row)
                 print(fmt(row), flush=True)
+                if args.baseline:
+                    old = run_baseline(n, target, seed)
+                    rows.append(old)
+                    print(fmt_baseline(old), flush=True)
                 if args.json:
                     args.json.write_text(json.dumps(rows, indent=1))
 

@@ -115,13 +115,14 @@ def test_sphere_box_volume_exact():
     got = sphere_box_volume(centres, np.full(6, 0.3), box)
     cap = np.pi * 0.1**2 * (3 * 0.3 - 0.1) / 3
     assert got == pytest.approx([v, v / 2, v / 4, v / 8, 0.0, v - cap], rel=1e-9, abs=1e-15)
-    # a sphere cut by an edge off-centre, against a fine midpoint grid over its bounding box
+    # a sphere cut by an edge off-centre, against a midpoint grid whose cells end on the two cut
+    # faces (x = 0, y = 1): the count's error is then second order in the spacing
     c, r = np.array([0.1, 0.93, 0.4]), 0.25
-    h = r / 200
-    g = np.arange(-r + h / 2, r, h)
-    gx, gy, gz = np.meshgrid(g + c[0], g + c[1], g + c[2], indexing="ij")
-    inside = ((gx - c[0]) ** 2 + (gy - c[1]) ** 2 + (gz - c[2]) ** 2 < r**2) & (gx > 0) & (gy < 1)
-    assert sphere_box_volume(c[None], [r], box)[0] == pytest.approx(inside.sum() * h**3, rel=2e-3)
+    h = r / 100
+    k = np.arange(0, 150) + 0.5  # the cells inside the box that the sphere can reach
+    gx, gy, gz = np.meshgrid(k * h, 1.0 - k * h, c[2] + np.r_[-k[::-1], k] * h, indexing="ij")
+    inside = (gx - c[0]) ** 2 + (gy - c[1]) ** 2 + (gz - c[2]) ** 2 < r**2
+    assert sphere_box_volume(c[None], [r], box)[0] == pytest.approx(inside.sum() * h**3, rel=1e-3)
 
 
 def test_core_porosity_of_a_cubic_lattice():
