@@ -81,10 +81,11 @@ def box_height(radii, base_m, porosity: float) -> float:
 
 # Densest porosity reachable for equal spheres: a core at the bulk jamming density, less an
 # empty film of effective thickness WALL_FILM (in diameters) on every wall. Fitted (least
-# squares) to the jamming porosities of this generator measured on 300 spheres / 20 mm base
-# (0.445), 1000 / 30 mm (0.415), 1000 / 20 mm (0.418) and 3879 / 75 mm (0.406), within 0.004.
-BULK_JAMMING_POROSITY = 0.351
-WALL_FILM = 0.155
+# squares) to the jamming porosities of this generator measured for r = 1.5 mm on 300 spheres /
+# 20 mm base (0.445), 1000 / 30 mm (0.415), 1000 / 20 mm (0.418), 3879 / 75 mm (0.406) and
+# 10 000 / 75 mm (0.395), within 0.005.
+BULK_JAMMING_POROSITY = 0.366
+WALL_FILM = 0.127
 
 
 def densest_porosity_estimate(radius_m: float, n_spheres: int, base_m) -> float:
