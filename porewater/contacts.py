@@ -1,10 +1,14 @@
-"""Contact stiffnesses of the PFC linear model (docs/method.md, section 1).
+"""Contact stiffnesses: the PFC linear model (docs/method.md, section 1) and Hertz-Mindlin
+(contact.law = "hertz", docs/method.md section 10).
 
-A scene gives a ball's and a wall's normal stiffness, as PFC does (Tables 1 and 3); a
+Linear (hooke): a scene gives a ball's and a wall's normal stiffness, as PFC does (Tables 1 and 3); a
 contact joins two entities in series, so the contact stiffness is k_A k_B / (k_A + k_B):
 K_ball / 2 between two balls, K_ball K_wall / (K_ball + K_wall) between a ball and a wall.
 This module is the one place that derives them: the pair style, the wall fix, the time
-step and the lattice's closed form all take their values from here."""
+step and the lattice's closed form all take their values from here.
+
+Hertz: of_scene returns a HertzContact, with the same interface (the pair style's constants,
+the wall fix's stiffness, the time step) from the grains' E and nu."""
 from __future__ import annotations
 
 import math
@@ -18,6 +22,7 @@ def series(k_a: float, k_b: float) -> float:
 
 @dataclass(frozen=True)
 class ContactStiffness:
+    law = "hooke"
     ball_n_m: float  # K_ball, a ball's normal stiffness (PFC)
     wall_n_m: float  # K_wall
     stiffness_ratio: float = 1.0  # K_n / K_s of a ball
@@ -44,6 +49,11 @@ class ContactStiffness:
         """Tangential stiffness of a ball-ball contact: K_ball / ratio, halved in series."""
         return 0.5 * self.ball_n_m / self.stiffness_ratio
 
+    @property
+    def pair_coefficients(self) -> tuple[float, float]:
+        """Kn and Kt of pair_style gran/hooke/history: the contact stiffnesses (N/m)."""
+        return self.ball_ball_n_m, self.tangential_n_m
+
     def wall_water_n_m(self, k_w: float) -> float:
         """Water stiffness of a ball-wall contact for a ball of water stiffness K_w."""
         return series(k_w, self.wall_n_m) if self.wall_water == "series" else k_w
@@ -67,3 +77,128 @@ def critical_timestep(mass_kg: float, k_ball_ball: float, k_ball_wall: float, k_
     if k_tangential > 0:
         candidates.append(math.sqrt(mass_kg / 7.0 / k_tangential))
     return min(candidates)
+
+
+def of_scene(scene):
+    """The scene's contact model: ContactStiffness (hooke) or HertzContact (hertz)."""
+    if scene.contact.law == "hertz":
+        return HertzContact.of_scene(scene)
+    return ContactStiffness.of_scene(scene)
+
+
+def largest_vertical_stress(scene) -> float:
+    """The largest vertical total stress a scene applies: seating plus its increment, or the
+    largest of its schedule (Pa)."""
+    load = scene.load
+    return max([load.seating_stress_pa + load.stress_increment_pa, *(load.schedule_pa or [])])
+
+
+# The largest contact force the time step and the linear wall are sized for, in units of
+# sigma_max d^2. A contact's mean force in a packing of porosity n and coordination Z is
+# pi d^2 sigma / (Z (1 - n)) (Eq 15 over the contacts), about sigma d^2; force chains carry
+# several times the mean. The run measures its largest overlap at every step's end and stops
+# if it exceeds the one this force implies (porewater.oedometer).
+HERTZ_FORCE_FACTOR = 10.0
+
+
+@dataclass(frozen=True)
+class HertzContact:
+    """Hertz-Mindlin contacts between equal elastic spheres (LAMMPS GRANULAR's
+    gran/hertz/history, no viscous damping): normal force F = Kn sqrt(R*) delta^(3/2) with
+    Kn = (4/3) E*, tangential stiffness Kt sqrt(R* delta) with Kt = 8 G* (Mindlin), both limited
+    by Coulomb friction, for E* = E / (2 (1 - nu^2)), G* = G / (2 (2 - nu)), G = E / (2 (1 + nu))
+    and R* = R / 2 between two balls.
+
+    The walls of fix oedometer are linear springs: a ball-wall contact gets the tangent
+    stiffness of a Hertz contact against a rigid flat wall (E*_wall = E / (1 - nu^2), R* = R) at
+    the reference force, the stiffest that contact would be over the run, unless the scene gives
+    it (contact.wall_normal_stiffness_n_m). The time step follows the tangent stiffnesses at
+    the reference force: dF/ddelta = (3/2) Kn sqrt(R*) delta^(1/2) = (3/2) F / delta."""
+    youngs_modulus_pa: float
+    poisson_ratio: float
+    radius_m: float
+    reference_force_n: float  # HERTZ_FORCE_FACTOR sigma_max d^2
+    wall_override_n_m: float | None = None
+    law = "hertz"
+    wall_water = "rigid"
+
+    @classmethod
+    def of_scene(cls, scene) -> "HertzContact":
+        c, r = scene.contact, scene.packing.radius_m
+        force = HERTZ_FORCE_FACTOR * largest_vertical_stress(scene) * (2 * r) ** 2
+        return cls(c.youngs_modulus_pa, c.poisson_ratio, r, force, c.wall_normal_stiffness_n_m)
+
+    @property
+    def effective_modulus_pa(self) -> float:
+        """E* of two equal spheres."""
+        return self.youngs_modulus_pa / (2.0 * (1.0 - self.poisson_ratio**2))
+
+    @property
+    def effective_shear_modulus_pa(self) -> float:
+        """G* of two equal spheres, G = E / (2 (1 + nu))."""
+        g = self.youngs_modulus_pa / (2.0 * (1.0 + self.poisson_ratio))
+        return g / (2.0 * (2.0 - self.poisson_ratio))
+
+    @property
+    def effective_radius_m(self) -> float:
+        return 0.5 * self.radius_m
+
+    @property
+    def pair_coefficients(self) -> tuple[float, float]:
+        """Kn and Kt of pair_style gran/hertz/history (Pa): (4/3) E* and 8 G*."""
+        return 4.0 / 3.0 * self.effective_modulus_pa, 8.0 * self.effective_shear_modulus_pa
+
+    def normal_force_n(self, overlap_m):
+        """F = Kn sqrt(R*) delta^(3/2) between two balls."""
+        kn, _ = self.pair_coefficients
+        return kn * math.sqrt(self.effective_radius_m) * overlap_m**1.5
+
+    def overlap_m(self, force_n: float) -> float:
+        """The ball-ball overlap that carries force_n."""
+        kn, _ = self.pair_coefficients
+        return (force_n / (kn * math.sqrt(self.effective_radius_m))) ** (2.0 / 3.0)
+
+    @property
+    def reference_overlap_m(self) -> float:
+        """The ball-ball overlap at the reference force: the largest the time step allows for."""
+        return self.overlap_m(self.reference_force_n)
+
+    @property
+    def ball_ball_n_m(self) -> float:
+        """Tangent normal stiffness at the reference force, (3/2) F / delta."""
+        return 1.5 * self.reference_force_n / self.reference_overlap_m
+
+    @property
+    def tangential_n_m(self) -> float:
+        """Mindlin's tangential stiffness Kt sqrt(R* delta) at the reference overlap."""
+        _, kt = self.pair_coefficients
+        return kt * math.sqrt(self.effective_radius_m * self.reference_overlap_m)
+
+    @property
+    def hertz_wall_n_m(self) -> float:
+        """Tangent stiffness of a Hertz contact against a rigid flat wall at the reference force:
+        F = (4/3) E/(1 - nu^2) sqrt(R) delta^(3/2), dF/ddelta = (3/2) F / delta."""
+        kn_wall = 4.0 / 3.0 * self.youngs_modulus_pa / (1.0 - self.poisson_ratio**2)
+        delta = (self.reference_force_n / (kn_wall * math.sqrt(self.radius_m))) ** (2.0 / 3.0)
+        return 1.5 * self.reference_force_n / delta
+
+    @property
+    def ball_wall_n_m(self) -> float:
+        """The linear wall's contact stiffness (fix oedometer's kn)."""
+        return self.wall_override_n_m if self.wall_override_n_m is not None else self.hertz_wall_n_m
+
+    @property
+    def wall_n_m(self) -> float:
+        return self.ball_wall_n_m
+
+    def wall_water_n_m(self, k_w: float) -> float:
+        return k_w
+
+    def wall_water_option(self) -> str:
+        return "rigid"
+
+    def critical_timestep(self, mass_kg: float, k_w_max: float = 0.0) -> float:
+        """As for linear contacts, with the tangent stiffnesses at the reference force (no
+        water springs: contact.law = "hertz" runs with the pressure field only)."""
+        return critical_timestep(mass_kg, self.ball_ball_n_m + 0.5 * k_w_max, self.ball_wall_n_m + k_w_max,
+                                 self.tangential_n_m)

@@ -91,8 +91,8 @@ def _storage(scene: Scene, calibration: Calibration, undrained: Undrained) -> tu
     area = (w[1] - w[0]) * (w[3] - w[2])
     column = fv.Column(volumes / area, np.asarray(scene.permeability_layers()), area,
                        scene.fluid.water_unit_weight_n_m3, scene.fluid.drainage)
-    if scene.packing.kind == "lattice":
-        chain = chain_model(scene)
+    chain = chain_model(scene)  # the lattice of linear springs; None for Hertz contacts
+    if chain is not None:
         nx, ny, nz = scene.packing.lattice
         storage = fv.chain_storage(row_layers(nz, scene.dissipation.layers), chain.ball_ball_n_m, chain.ball_wall_n_m,
                                    area, nx * ny)

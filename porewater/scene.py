@@ -96,19 +96,47 @@ class RandomPacking(_Section):
 
 
 class Contact(_Section):
-    ball_normal_stiffness_n_m: float = key(
-        description="a ball's normal stiffness K_ball, as PFC gives it (Tables 1, 3); a ball-ball contact has "
+    law: Literal["hooke", "hertz"] = key(
+        "hooke", "solid contact law: hooke (the paper's linear springs, gran/hooke/history) or hertz (Hertz-Mindlin, "
+        "gran/hertz/history, from the grains' Young's modulus and Poisson's ratio: m_v falls with stress, "
+        "docs/method.md s.10)")
+    ball_normal_stiffness_n_m: float | None = key(
+        None, "hooke: a ball's normal stiffness K_ball, as PFC gives it (Tables 1, 3); a ball-ball contact has "
         "K_ball/2", unit="N/m", gt=0)
-    ball_stiffness_ratio: float = key(1.0, "K_n / K_s of a ball (Tables 1, 3)", gt=0)
-    wall_normal_stiffness_n_m: float = key(
-        description="a wall's normal stiffness K_wall (Tables 1, 3); a ball-wall contact has K_ball K_wall / "
-        "(K_ball + K_wall)", unit="N/m", gt=0)
+    ball_stiffness_ratio: float = key(1.0, "hooke: K_n / K_s of a ball (Tables 1, 3)", gt=0)
+    wall_normal_stiffness_n_m: float | None = key(
+        None, "hooke: a wall's normal stiffness K_wall (Tables 1, 3); a ball-wall contact has K_ball K_wall / "
+        "(K_ball + K_wall). hertz: the linear ball-wall contact stiffness itself (default: the Hertz tangent "
+        "stiffness against a rigid wall at the largest expected contact force, docs/method.md s.10)",
+        unit="N/m", gt=0)
     wall_stiffness_ratio: float = key(1.0, "K_n / K_s of a wall (Tables 1, 3): recorded, not used (the walls "
                                       "are frictionless)", gt=0)
+    youngs_modulus_pa: float | None = key(None, "hertz: the grains' Young's modulus E", unit="Pa", gt=0)
+    poisson_ratio: float | None = key(None, "hertz: the grains' Poisson's ratio nu", ge=0, lt=0.5)
     friction: float = key(0.5, "ball-ball Coulomb friction coefficient (Tables 1, 3)", ge=0)
     wall_water: Literal["rigid", "series"] = key(
         "rigid", "water stiffness of a ball-wall contact: rigid (K_w) or series (Eq 18 with K_wall; cannot "
         "reach Table 2's B, docs/method.md)")
+
+    @model_validator(mode="after")
+    def _law_keys(self):
+        if self.law == "hooke":
+            missing = [k for k in ("ball_normal_stiffness_n_m", "wall_normal_stiffness_n_m") if getattr(self, k) is None]
+            if missing:
+                raise ValueError("contact.law = \"hooke\" needs " + " and ".join(f"contact.{k}" for k in missing))
+            foreign = [k for k in ("youngs_modulus_pa", "poisson_ratio") if getattr(self, k) is not None]
+        else:
+            missing = [k for k in ("youngs_modulus_pa", "poisson_ratio") if getattr(self, k) is None]
+            if missing:
+                raise ValueError("contact.law = \"hertz\" needs " + " and ".join(f"contact.{k}" for k in missing)
+                                 + " (the Hertz-Mindlin stiffnesses follow from them)")
+            foreign = ["ball_normal_stiffness_n_m"] if self.ball_normal_stiffness_n_m is not None else []
+            if self.ball_stiffness_ratio != 1.0:  # Mindlin's ratio follows from nu
+                foreign.append("ball_stiffness_ratio")
+        if foreign:
+            raise ValueError(f"contact.law = \"{self.law}\" does not use " + " or ".join(f"contact.{k}" for k in foreign)
+                             + ": remove it")
+        return self
 
 
 class Load(_Section):

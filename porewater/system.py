@@ -14,16 +14,17 @@ from postproc import porosity as porosity_mod
 from postproc.chain import Chain
 from postproc.report import write_json
 
-from .contacts import ContactStiffness
+from . import contacts
 from .engine import WALLS, Engine, EngineError
 from .scene import Scene
 
 
 def chain_model(scene: Scene) -> Chain | None:
-    """The regular lattice's spring-chain closed form (docs/method.md); None for other packings."""
-    if scene.packing.kind != "lattice":
+    """The regular lattice's spring-chain closed form (docs/method.md); None for other packings
+    and for Hertz contacts (not linear springs)."""
+    if scene.packing.kind != "lattice" or scene.contact.law != "hooke":
         return None
-    k = ContactStiffness.of_scene(scene)
+    k = contacts.ContactStiffness.of_scene(scene)
     p = scene.packing
     mass = p.density_kg_m3 * 4.0 / 3.0 * math.pi * p.radius_m**3
     return Chain(p.lattice[2], p.radius_m, k.ball_ball_n_m, k.ball_wall_n_m,
@@ -40,7 +41,7 @@ class OedometerSystem:
         self.engine = Engine(log_file=log_file)
         self.is_root = self.engine.rank == 0
         p = scene.packing
-        self.stiffness = ContactStiffness.of_scene(scene)
+        self.stiffness = contacts.of_scene(scene)
         self.radius_m = p.radius_m
         self.diameter_m = 2 * p.radius_m
         self.particle_volume_m3 = 4.0 / 3.0 * math.pi * p.radius_m**3
@@ -90,12 +91,13 @@ class OedometerSystem:
 
     def set_contacts(self, friction: float) -> None:
         k = self.stiffness
-        common = dict(kn_contact=k.ball_ball_n_m, kt_contact=k.tangential_n_m, friction=friction,
+        kn, kt = k.pair_coefficients
+        common = dict(kn_contact=kn, kt_contact=kt, friction=friction,
                       skin_m=self.scene.dem.neighbor_skin_fraction * self.radius_m)
         if self.springs:
             self.engine.fragment("contacts", water_state="active" if self.water_active else "", **common)
         else:
-            self.engine.fragment("contacts_solid", **common)
+            self.engine.fragment("contacts_solid", law=k.law, **common)
 
     def define_styles(self, walls, friction: float | None = None) -> None:
         """Everything after atoms and box: the same on a fresh build and on a restore."""
