@@ -49,6 +49,7 @@ class OedometerSystem:
         self.water_active = False
         self.k_w_max = 0.0
         self.dt = None
+        self.unbanded_ids: list[int] = []  # grains left out of the interface bands (exclude_from_bands)
         self._written: dict[str, dict] = {}  # metadata of the checkpoints this process wrote
 
     def close(self) -> None:
@@ -107,6 +108,7 @@ class OedometerSystem:
         if s.load.gravity_m_s2 > 0:  # a scene without gravity gets no gravity fix
             e.fragment("gravity", gravity_m_s2=s.load.gravity_m_s2, density_kg_m3=s.packing.density_kg_m3)
         e.fragment("pressure", layers=s.dissipation.layers)  # the layers' boundaries (and field)
+        self._apply_band_exclusion()
         e.fragment("walls", **dict(zip(WALLS, walls)), kn_contact=self.stiffness.ball_wall_n_m,
                    wall_water=self.stiffness.wall_water_option(), gain=s.dem.servo_gain,
                    vmax=1e-3 * self.radius_m / self.timestep(0.0),
@@ -133,7 +135,7 @@ class OedometerSystem:
         self.state_dir.mkdir(parents=True, exist_ok=True)
         tmp = self.state_dir / f"{name}.restart.tmp"
         self.engine.command(f"write_restart {tmp}")
-        meta = {"water_active": self.water_active, "k_w_max": self.k_w_max}
+        meta = {"water_active": self.water_active, "k_w_max": self.k_w_max, "unbanded_ids": self.unbanded_ids}
         self._written[name] = meta
         if self.is_root:
             tmp.replace(self.state_dir / f"{name}.restart")
@@ -162,6 +164,7 @@ class OedometerSystem:
         if meta is None:
             meta = json.loads((self.state_dir / f"{name}.system.json").read_text())
         self.water_active, self.k_w_max = meta["water_active"], meta["k_w_max"]
+        self.unbanded_ids = list(meta.get("unbanded_ids", []))
         e = self.engine
         e.phase = f"restore {name}"
         e.command("clear", "units si", "atom_style sphere", "newton on",
@@ -195,6 +198,22 @@ class OedometerSystem:
         self.engine.command("activate_water")
         self.water_active = True
         self.assign_layers(walls_m)
+
+    def exclude_from_bands(self, atom_ids) -> None:
+        """Leave these grains out of the interface bands of fix water/pressure (its group
+        `banded`): they then neither carry a share of a pressure jump nor move a layer boundary.
+        Kept in the checkpoints' metadata and applied again after every restore."""
+        self.unbanded_ids = sorted(int(i) for i in atom_ids)
+        self._apply_band_exclusion()
+
+    def _apply_band_exclusion(self) -> None:
+        if not self.unbanded_ids:
+            return
+        e = self.engine
+        e.command("group banded clear", "group unbanded empty", "group unbanded clear")
+        for start in range(0, len(self.unbanded_ids), 200):  # one command line of ids at a time
+            e.command("group unbanded id " + " ".join(map(str, self.unbanded_ids[start:start + 200])))
+        e.command("group banded subtract all unbanded")
 
     def record_reference(self) -> None:
         """x0 and the walls' reference at this state, without water: the layer boundaries
