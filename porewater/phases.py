@@ -261,25 +261,10 @@ def undrained_field(system: OedometerSystem, seated: Seated, calibration: Calibr
     system.phase = "undrained"
     system.activate_water(system.walls()["position_m"])
     d_sigma = s.load.stress_increment_pa
-    system.walls_command("fixed all", f"servo zhi {s.load.seating_stress_pa + d_sigma}")
     v0 = _area(seated.walls_m) * np.array([top - bottom for bottom, top in layer_bounds(seated.walls_m, s.dissipation.layers)])
-    water = calibration.porosity * v0 * s.fluid.water_compressibility_m2_n
-    column = flow_column(s, v0 / _area(seated.walls_m), _area(seated.walls_m))
-    step = balance.Step(0.0, s.dissipation.theta, column.transmissibility(), water, np.zeros_like(v0))
     storage = np.asarray(calibration.m_v_layers_m2_n) * v0
-    # at p = d_sigma the skeleton keeps its seated stresses: D = 0 there
-    model = balance.Model(np.full_like(v0, d_sigma), np.full_like(v0, d_sigma), -np.diag(storage), np.eye(len(v0)), True)
-    steps = [0]
-
-    def evaluate(p):
-        system.set_layer_pressures(p)
-        steps[0] += system.equilibrate(f"undrained field, trial {len(sol_history) + 1}")
-        sol_history.append(p)
-        return v0 - system.layer_volumes(system.walls()["position_m"]), p.copy()
-
-    sol_history: list = []
-    scale = calibration.m_v_m2_n * v0 * d_sigma
-    sol = balance.solve(evaluate, step, model, scale, s.dissipation.balance_tolerance, s.undrained.max_iterations)
+    sol, steps = field_undrained_balance(system, s.load.seating_stress_pa + d_sigma, d_sigma, v0, _area(seated.walls_m),
+                                         calibration.porosity, storage, calibration.m_v_m2_n, "undrained field")
     # a residual left (stop = "stalled": the equilibria's own scatter) is carried into stage 1
     w = system.walls()
     height = w["position_m"][5] - w["position_m"][4]
@@ -288,11 +273,41 @@ def undrained_field(system: OedometerSystem, seated: Seated, calibration: Calibr
     c_v = consolidation_coefficient(s, calibration.m_v_m2_n)
     record = Undrained(0.0, u_mean, u_mean, system.stress_in_measure(w["stress_pa"] - np.asarray(seated.stress_pa)),
                        height, list(w["position_m"]), list(sol.u_pa), system.porosity(w["position_m"]), sol.trials,
-                       steps[0], time.perf_counter() - t0, c_v,
+                       steps, time.perf_counter() - t0, c_v,
                        terzaghi.final_settlement(calibration.m_v_m2_n, u_mean, height), list(volumes),
                        {**sol.model.to_dict(), "carried_m3": sol.residual_m3.tolist(), "stop": sol.stop})
     system.checkpoint("undrained")
     return record
+
+
+def field_undrained_balance(system: OedometerSystem, stress_pa: float, d_sigma: float, v0, area_m2: float,
+                            porosity: float, storage_m3_pa, m_v_m2_n: float, label: str) -> tuple[balance.Solution, int]:
+    """The field's undrained balance from the state the system holds (its layers' volumes v0,
+    their pressures zero, its area between the lateral walls area_m2): the top wall servoed to
+    stress_pa (lateral walls fixed), a change d_sigma of the vertical total stress, and the
+    layers' pressures p solved so that each layer's pore-volume decrease is the water's own compression, D_L = n V_L C_w p_L
+    (docs/method.md s.8 with no flow). storage_m3_pa: the skeleton's expected m_v,L V_L (the
+    model's start; at p = d_sigma the skeleton keeps its stresses, so D = 0 there). Returns the
+    solution and the DEM steps; the system holds the solved state."""
+    s = system.scene
+    v0 = np.asarray(v0, float)
+    system.walls_command("fixed all", f"servo zhi {stress_pa}")
+    water = porosity * v0 * s.fluid.water_compressibility_m2_n
+    column = flow_column(s, v0 / area_m2, area_m2)
+    step = balance.Step(0.0, s.dissipation.theta, column.transmissibility(), water, np.zeros_like(v0))
+    model = balance.Model(np.full_like(v0, d_sigma), np.full_like(v0, d_sigma), -np.diag(storage_m3_pa), np.eye(len(v0)),
+                          True)
+    steps, trials = [0], [0]
+
+    def evaluate(p):
+        system.set_layer_pressures(p)
+        trials[0] += 1
+        steps[0] += system.equilibrate(f"{label}, trial {trials[0]}")
+        return v0 - system.layer_volumes(system.walls()["position_m"]), p.copy()
+
+    scale = m_v_m2_n * v0 * abs(d_sigma)
+    sol = balance.solve(evaluate, step, model, scale, s.dissipation.balance_tolerance, s.undrained.max_iterations)
+    return sol, steps[0]
 
 
 def _terzaghi_comparison(scene, index: int, time_s: float, und: Undrained):
@@ -333,15 +348,25 @@ def field_stage(system: OedometerSystem, index: int, time_s: float, und: Undrain
 
 
 def darcy_stage(system: OedometerSystem, index: int, time_s: float, und: Undrained, calibration: Calibration,
-                previous: Stage | None, dump_path: Path | None = None) -> Stage:
+                previous: Stage | None, dump_path: Path | None = None, *, prefix: str = "",
+                response: balance.Model | None = None, porosity: float | None = None,
+                m_v_m2_n: float | None = None) -> Stage:
     """One theta-step of Darcy flow between the layers, solved with the DEM (docs/method.md
     s.8): the unknowns are the layers' pressures (field) or the beta of their K_w (springs, Eq 35),
-    each trial a DEM equilibrium, until every layer's water balance closes."""
+    each trial a DEM equilibrium, until every layer's water balance closes.
+
+    The single load and each step of a schedule (porewater.oedometer) alike: time_s counts from
+    the undrained state `und`; prefix names the checkpoints (PREFIXundrained, PREFIXstage_NNN);
+    response is the DEM's response at `und` when already measured (else measured here by finite
+    differences); porosity (the water's storage n V C_w) and m_v_m2_n (the tolerance's scale)
+    default to the calibration's."""
     t0 = time.perf_counter()
     s, d = system.scene, system.scene.dissipation
-    start = stage_start(index)
+    porosity = calibration.porosity if porosity is None else porosity
+    m_v_m2_n = calibration.m_v_m2_n if m_v_m2_n is None else m_v_m2_n
+    start = prefix + stage_start(index)
     system.restore(start)
-    label = f"stage {index} (t = {time_s:g} s)"
+    label = f"{prefix.replace('_', ' ')}stage {index} (t = {time_s:g} s)"
     field = not system.springs
     if previous is None:
         t_old, u_old, v_old = 0.0, np.asarray(und.layer_u_pa), np.asarray(und.layer_volume_m3)
@@ -359,7 +384,7 @@ def darcy_stage(system: OedometerSystem, index: int, time_s: float, und: Undrain
     walls0 = system.walls()["position_m"]
     area = _area(walls0)
     column = flow_column(s, v_old / area, area)
-    water = calibration.porosity * v_old * s.fluid.water_compressibility_m2_n
+    water = porosity * v_old * s.fluid.water_compressibility_m2_n
     step = balance.Step(time_s - t_old, d.theta, column.transmissibility(), water, u_old, carried)
     steps, trials, last = [0], [0], {}
 
@@ -377,10 +402,12 @@ def darcy_stage(system: OedometerSystem, index: int, time_s: float, und: Undrain
         u = x.copy() if field else system.layer_pore_pressure(last["porosity"], "vertical")
         return v_old - system.layer_volumes(w["position_m"]), u
 
-    if model is None:  # the first step: measure the response from the undrained state
+    if model is None and response is not None:
+        model = response
+    elif model is None:  # the first step: measure the response from the undrained state
         delta = FD_PRESSURE * s.load.stress_increment_pa if field else FD_BETA
         model = balance.measure_response(evaluate, x_old, u_old, delta, field)
-    scale = calibration.m_v_m2_n * v_old * und.u_initial_pa
+    scale = m_v_m2_n * v_old * abs(und.u_initial_pa)
     bounds = (-np.inf, np.inf) if field else (0.0, 1.0)
     sol = balance.solve(evaluate, step, model, scale, d.balance_tolerance, d.max_iterations, bounds)
     w = system.walls()
@@ -404,5 +431,5 @@ def darcy_stage(system: OedometerSystem, index: int, time_s: float, und: Undrain
                   model={**sol.model.to_dict(), "carried_m3": sol.residual_m3.tolist()})
     if dump_path is not None:
         system.dump(dump_path, last["porosity"], sol.u_pa)
-    system.checkpoint(f"stage_{index:03d}")
+    system.checkpoint(f"{prefix}stage_{index:03d}")
     return stage

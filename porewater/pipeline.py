@@ -127,6 +127,10 @@ def phase_table(scene: Scene) -> list[Phase]:
                   c.system, c.records["seated"], c.records["calibrated"]),
               _undrained_done, "undrained"),
     ]
+    if scene.load.schedule_pa is not None:  # an incremental oedometer test (porewater.oedometer)
+        from . import oedometer
+
+        return table[:2] + [Phase(*spec) for spec in oedometer.phase_specs(scene)]
     for index, time_s in enumerate(scene.dissipation.times_s, start=1):
         table.append(Phase(f"stage_{index:03d}", Stage, partial(_stage, index, time_s), _stage_done,
                            f"stage {index}", stage=True))
@@ -174,13 +178,21 @@ def run_scene(scene: Scene, out, resume: bool = False, force: bool = False) -> d
                 ctx.records[phase.name] = record
                 if not phase.stage:
                     progress.phase(f"{phase.label}: resumed from its checkpoint")
-        progress.phase(f"dissipate: {len(ctx.stages())} stages")
+        schedule = scene.load.schedule_pa is not None
+        if not schedule:
+            progress.phase(f"dissipate: {len(ctx.stages())} stages")
         progress.close()
 
         summary = None
         if system.is_root:
-            summary = write_report(ctx, time.perf_counter() - t_start)
-            progress.log(done_line(summary))
+            if schedule:
+                from .oedometer_report import done_line as schedule_done, write_report as schedule_report
+
+                summary = schedule_report(ctx, time.perf_counter() - t_start)
+                progress.log(schedule_done(summary))
+            else:
+                summary = write_report(ctx, time.perf_counter() - t_start)
+                progress.log(done_line(summary))
         system.barrier()
         return summary
     finally:

@@ -6,6 +6,7 @@
     DIR/state/NAME.restart    the LAMMPS checkpoint a phase ends in, with NAME.system.json
                               (the system's own state; porewater.system)
     DIR/OUTPUTS               written once by the report step; summary.json last
+    DIR/steps/                a schedule's per-step curves and figures
 
 Only rank 0 writes; every rank reads."""
 from __future__ import annotations
@@ -21,7 +22,8 @@ from .scene import Scene
 
 # the report step's files, summary.json last: its presence marks a finished run
 OUTPUTS = ("calibration.json", "stages.csv", "layers.csv", "settlement.png", "pore_pressure.png", "isochrones.png",
-           "summary.json")
+           "steps.csv", "steps_check.csv", "compression.png", "summary.json")
+STEP_CURVES = "steps"  # a schedule's per-step settlement curves and figures (porewater.oedometer_report)
 
 
 class RunExistsError(RuntimeError):
@@ -81,7 +83,7 @@ class RunDirectory:
         write_json(self.root / "scene.json", scene_data(scene))
 
     def clear(self) -> None:
-        for path in (self.state, self.dumps):
+        for path in (self.state, self.dumps, self.root / STEP_CURVES):
             shutil.rmtree(path, ignore_errors=True)
         for name in (*OUTPUTS, "scene.json"):
             (self.root / name).unlink(missing_ok=True)

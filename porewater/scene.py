@@ -148,6 +148,28 @@ class Load(_Section):
                               unit="m/s2", ge=0)
     b_value: Literal["eq23", "1d"] | Annotated[float, Field(gt=0, lt=1)] = key(
         "eq23", "undrained target B: eq23 (Eq 23 with C_s), 1d (Eq 23 with m_v) or a number")
+    schedule_pa: list[Annotated[float, Field(gt=0)]] | None = key(
+        None, "an incremental oedometer test (docs/method.md s.10): the vertical total stresses after seating, in "
+        "order, each step loaded undrained and then consolidated in darcy mode over its own times (a decrease is "
+        "an unload step); needs water.model = \"pressure\" and dissipation.mode = \"darcy\"", unit="Pa",
+        min_length=1)
+    step_stages: int = key(16, "schedule: consolidation times (darcy stages) per load step", ge=6, le=200)
+    step_first_time_factor: float = key(
+        0.01, "schedule: T_v = c_v t / d^2 (Eq 41) of a step's first time, c_v the step's estimate", gt=0, le=0.05)
+    step_final_degree: float = key(
+        0.999, "schedule: Terzaghi's U (Eq 44) at a step's last time from the step's c_v estimate; the times are "
+        "log-spaced between", ge=0.99, lt=1)
+
+    @model_validator(mode="after")
+    def _steps_change(self):
+        if self.schedule_pa:
+            previous = self.seating_stress_pa
+            for i, value in enumerate(self.schedule_pa):
+                if value == previous:
+                    raise ValueError(f"load.schedule_pa[{i}] = {value:g} Pa repeats the stress before it: every step "
+                                     "must change the vertical stress")
+                previous = value
+        return self
 
 
 Permeability = Annotated[float, Field(gt=0)]
@@ -173,8 +195,9 @@ class Water(_Section):
 
 class Dissipation(_Section):
     layers: int = key(description="layers of equal thickness, layer 1 at the top (Figs 12, 17)", ge=1)
-    times_s: list[Annotated[float, Field(gt=0)]] = key(description="stage times after the undrained loading",
-                                                       unit="s", min_length=1)
+    times_s: list[Annotated[float, Field(gt=0)]] | None = key(
+        None, "stage times after the undrained loading (required without load.schedule_pa; a schedule's steps take "
+        "their own)", unit="s", min_length=1)
     mode: Literal["terzaghi", "darcy"] = key(
         "terzaghi", "terzaghi: each stage's layer pore pressures set to Eq 40 (the paper); darcy: each interval "
         "one theta-step of Darcy flow between the layers solved with the DEM (a prediction, docs/method.md s.8)")
@@ -201,7 +224,7 @@ class Dissipation(_Section):
 
     @model_validator(mode="after")
     def _increasing(self):
-        if any(b <= a for a, b in zip(self.times_s, self.times_s[1:])):
+        if self.times_s and any(b <= a for a, b in zip(self.times_s, self.times_s[1:])):
             raise ValueError("times_s must be strictly increasing")
         return self
 
@@ -268,6 +291,7 @@ class Scene(_Section):
         if d.mode == "darcy" and d.pore_pressure_measure != "vertical":
             raise ValueError("dissipation.pore_pressure_measure = \"mean\" in darcy mode: the water balance of 1D "
                              "flow needs the vertical water stress (\"vertical\")")
+        _schedule_needs(self)
         mu_c = getattr(self.packing, "compaction_friction", None)
         if mu_c is not None and mu_c > self.contact.friction:
             raise ValueError(f"packing.compaction_friction = {mu_c} is above contact.friction = "
@@ -282,6 +306,27 @@ class Scene(_Section):
         """k per layer, layer 1 on top."""
         k = self.fluid.permeability_m_s
         return list(k) if isinstance(k, list) else [k] * self.dissipation.layers
+
+
+def _schedule_needs(scene: "Scene") -> None:
+    """What a load schedule (docs/method.md s.10) and Hertz contacts need of the other sections."""
+    d, schedule = scene.dissipation, scene.load.schedule_pa
+    if schedule is None:
+        if d.times_s is None:
+            raise ValueError("dissipation.times_s: missing value (required without load.schedule_pa)")
+    else:
+        if scene.water.model != "pressure":
+            raise ValueError("load.schedule_pa needs water.model = \"pressure\": a drained spring layer has lost "
+                             "its stiffness (K_w cut by Eq 35), so a new undrained step would not load its water")
+        if d.mode != "darcy":
+            raise ValueError("load.schedule_pa needs dissipation.mode = \"darcy\": each step is consolidated by "
+                             "Darcy flow over its own times")
+        if d.times_s is not None:
+            raise ValueError("dissipation.times_s is not used with load.schedule_pa: each step takes its own times "
+                             "(load.step_stages, load.step_first_time_factor, load.step_final_degree)")
+    if scene.contact.law == "hertz" and scene.water.model != "pressure":
+        raise ValueError("contact.law = \"hertz\" needs water.model = \"pressure\": the water springs' calibration "
+                         "(Eqs 21, 35) is written for linear contacts")
 
 
 def scene_keys() -> list[dict]:
