@@ -219,7 +219,12 @@ void FixWaterPressure::restart(char *buf)
 {
   auto state = reinterpret_cast<double *>(buf);
   int n = static_cast<int>(state[0]);
+  bool field = false;
+  for (int layer = 0; layer < n; layer++) field = field || state[layer + 1] != 0.0;
+  // a restart without a field (a dry packing, the seated state) may be layered anew
+  if (!field) return;
   if (n != nlayer)
-    error->all(FLERR, "fix water/pressure {}: the restart file holds {} layers, this fix has {}", id, n, nlayer);
+    error->all(FLERR, "fix water/pressure {}: the restart file holds a field of {} layers, this fix has {}", id, n,
+               nlayer);
   for (int layer = 0; layer < nlayer; layer++) pressure[layer] = state[layer + 1];
 }

@@ -334,12 +334,20 @@ def test_an_interface_without_grains_is_an_error():
         e.command("run 0")
 
 
-def test_restart_with_another_layer_count_is_an_error(tmp_path):
+def test_a_field_comes_back_only_into_its_own_layer_count(tmp_path):
+    """A restart that holds a field (pressures set) needs the same layers; a dry one (a packing,
+    the seated state) may be layered anew, as every run of a cached packing is."""
     e = two_balls(pressure_layers=1)
-    e.command("run 0", f"write_restart {tmp_path / 'one.restart'}", "clear", "units si", "atom_style sphere",
-              f"read_restart {tmp_path / 'one.restart'}")
-    with pytest.raises(EngineError, match="the restart file holds 1 layers, this fix has 2"):
-        styles(e, pressure_layers=2)
+    e.command("run 0", f"write_restart {tmp_path / 'dry.restart'}", "activate_water", "fix_modify pressure pressure 5e3",
+              "run 0", f"write_restart {tmp_path / 'wet.restart'}")
+    for name, ok in (("dry", True), ("wet", False)):
+        e.command("clear", "units si", "atom_style sphere", f"read_restart {tmp_path / (name + '.restart')}")
+        if ok:
+            styles(e, pressure_layers=2)
+            assert [e.lmp.numpy.extract_fix("pressure", 0, 1, 2 * 2 + i) for i in range(2)] == [0.0, 0.0]
+        else:
+            with pytest.raises(EngineError, match="the restart file holds a field of 1 layers, this fix has 2"):
+                styles(e, pressure_layers=2)
 
 
 def test_activation_needs_pair_water_or_the_field():
