@@ -201,6 +201,7 @@ void FixOedometer::add_water_stress(int i, double *stress) const
 
 void FixOedometer::contact_forces(bool tally_unbalanced)
 {
+  water.refresh(lmp);    // per-atom arrays move when atoms grow
   double **f = atom->f;
   int *mask = atom->mask;
   int nlocal = atom->nlocal;

@@ -84,6 +84,7 @@ void PairWater::compute(int eflag, int vflag)
   double **f = atom->f;
   int nlocal = atom->nlocal;
   int newton_pair = force->newton_pair;
+  water.refresh(lmp);    // per-atom arrays move when atoms grow
 
   for_each_water_contact(list, x, atom->radius, water, [&](int i, int j, const double *del, double r,
                                                            double /*delta*/, double fwater) {

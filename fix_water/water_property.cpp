@@ -20,8 +20,15 @@ void WaterProperty::find(LAMMPS *lmp, const char *style)
   if (ix0 < 0 || flag != 1 || cols != 3)
     lmp->error->all(FLERR, "{} needs per-atom reference positions: fix property/atom d_kw d2_x0 3 ghost yes",
                     style);
-  kw = lmp->atom->dvector[ikw];
-  x0 = lmp->atom->darray[ix0];
+  index_kw = ikw;
+  index_x0 = ix0;
+  refresh(lmp);
+}
+
+void WaterProperty::refresh(LAMMPS *lmp)
+{
+  kw = lmp->atom->dvector[index_kw];
+  x0 = lmp->atom->darray[index_x0];
 }
 
 void WaterProperty::check(LAMMPS *lmp, const char *style, int activated)

@@ -19,6 +19,10 @@ struct WaterProperty {
   void find(class LAMMPS *lmp, const char *style);
   // Error (all ranks) on a negative or non-finite K_w, or K_w > 0 before activation.
   void check(class LAMMPS *lmp, const char *style, int activated);
+  // Takes the arrays' current addresses (they move when the atom arrays grow); after find().
+  void refresh(class LAMMPS *lmp);
+
+  int index_kw = -1, index_x0 = -1;
 };
 
 // Eq 18: two water elements in series; zero when either side is dry.
@@ -27,9 +31,23 @@ inline double water_series(double kw_a, double kw_b)
   return (kw_a > 0.0 && kw_b > 0.0) ? kw_a * kw_b / (kw_a + kw_b) : 0.0;
 }
 
-// The water spring of one ball-ball contact (Eqs 17-20, METHOD.md s.1). del = x_i - x_j.
+// The water force of one overlapping ball-ball pair (Eqs 17-20, METHOD.md s.1): r the
+// distance, delta = radsum - r > 0 the overlap, both sides wet (kwi, kwj > 0). Repulsive
+// when positive: c < 0 is suction.
+inline double water_force(double r, double delta, double radsum, const double *x0i, const double *x0j,
+                          double kwi, double kwj)
+{
+  double d0[3] = {x0i[0] - x0j[0], x0i[1] - x0j[1], x0i[2] - x0j[2]};
+  double r0sq = d0[0] * d0[0] + d0[1] * d0[1] + d0[2] * d0[2];
+  // compression since activation, c = min(delta, r0 - r); r0 >= radsum means delta
+  double c = r0sq >= radsum * radsum ? delta : sqrt(r0sq) - r;
+  if (c > delta) c = delta;
+  return kwi * kwj / (kwi + kwj) * c;    // Eq 18 series
+}
+
+// The water spring of one ball-ball contact. del = x_i - x_j.
 // Returns false when the spheres do not overlap or either side is dry; else the distance
-// r, the overlap delta and the water force (repulsive when positive: c < 0 is suction).
+// r, the overlap delta and the water force (water_force).
 inline bool water_contact(const double *del, const double *x0i, const double *x0j, double radsum,
                           double kwi, double kwj, double &r, double &delta, double &fwater)
 {
@@ -37,12 +55,7 @@ inline bool water_contact(const double *del, const double *x0i, const double *x0
   if (rsq >= radsum * radsum || kwi <= 0.0 || kwj <= 0.0) return false;
   r = sqrt(rsq);
   delta = radsum - r;
-  double d0[3] = {x0i[0] - x0j[0], x0i[1] - x0j[1], x0i[2] - x0j[2]};
-  double r0sq = d0[0] * d0[0] + d0[1] * d0[1] + d0[2] * d0[2];
-  // compression since activation, c = min(delta, r0 - r); r0 >= radsum means delta
-  double c = r0sq >= radsum * radsum ? delta : sqrt(r0sq) - r;
-  if (c > delta) c = delta;
-  fwater = kwi * kwj / (kwi + kwj) * c;    // Eq 18 series
+  fwater = water_force(r, delta, radsum, x0i, x0j, kwi, kwj);
   return true;
 }
 
