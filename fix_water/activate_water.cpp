@@ -5,7 +5,7 @@
 #include "fix_oedometer.h"
 #include "force.h"
 #include "modify.h"
-#include "pair_water.h"
+#include "water_pair.h"
 #include "water_property.h"
 
 using namespace LAMMPS_NS;
@@ -13,8 +13,7 @@ using namespace LAMMPS_NS;
 void ActivateWater::command(int narg, char ** /*arg*/)
 {
   if (narg != 0) error->all(FLERR, "activate_water takes no arguments");
-  auto pair = dynamic_cast<PairWater *>(force->pair_match("^water", 0));
-  if (!pair) error->all(FLERR, "activate_water needs pair_style water (in hybrid/overlay)");
+  WaterPair *pair = WaterPair::find(lmp, "activate_water");
 
   WaterProperty water;
   water.find(lmp, "activate_water");

@@ -10,13 +10,14 @@
 #include "neigh_list.h"
 #include "neighbor.h"
 #include "update.h"
+#include "water_pair.h"
 
 #include <cstring>
 
 using namespace LAMMPS_NS;
 
 ComputeWaterStressAtom::ComputeWaterStressAtom(LAMMPS *lmp, int narg, char **arg) :
-    Compute(lmp, narg, arg), nmax(0), stress(nullptr), list(nullptr), walls(nullptr)
+    Compute(lmp, narg, arg), nmax(0), stress(nullptr), pair(nullptr), walls(nullptr)
 {
   if (narg != 3) error->all(FLERR, "compute water/stress/atom takes no arguments");
   peratom_flag = 1;
@@ -31,18 +32,11 @@ ComputeWaterStressAtom::~ComputeWaterStressAtom()
 
 void ComputeWaterStressAtom::init()
 {
-  if (!force->pair_match("^water", 0))
-    error->all(FLERR, "compute water/stress/atom needs pair_style water (in hybrid/overlay)");
+  pair = WaterPair::find(lmp, "compute water/stress/atom");
   if (!atom->radius_flag) error->all(FLERR, "compute water/stress/atom needs atom_style sphere");
   water.find(lmp, "compute water/stress/atom");
   auto fixes = modify->get_fix_by_style("^oedometer$");
   walls = fixes.empty() ? nullptr : dynamic_cast<FixOedometer *>(fixes.front());
-  neighbor->add_request(this, NeighConst::REQ_SIZE | NeighConst::REQ_OCCASIONAL);
-}
-
-void ComputeWaterStressAtom::init_list(int /*id*/, NeighList *ptr)
-{
-  list = ptr;
 }
 
 void ComputeWaterStressAtom::compute_peratom()
@@ -59,7 +53,10 @@ void ComputeWaterStressAtom::compute_peratom()
   int nall = nlocal + (newton_pair ? atom->nghost : 0);
   if (nall > 0) memset(&stress[0][0], 0, sizeof(double) * 6 * nall);
 
-  neighbor->build_one(list);
+  // the pair's list holds every overlapping pair once a run has set up
+  const NeighList *list = pair->water_list();
+  if (!list || !list->ilist) error->all(FLERR, "compute water/stress/atom: invoked before the first run");
+  water.refresh(lmp);
   double *radius = atom->radius;
   for_each_water_contact(list, atom->x, radius, water, [&](int i, int j, const double *del, double r,
                                                            double delta, double fwater) {

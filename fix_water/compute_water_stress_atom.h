@@ -1,7 +1,8 @@
 /* compute ID group water/stress/atom: per-atom water stress, the sum of Eq 36 without
-   the (1-n)/V_m factor, over ball-ball contacts (the water law of pair water, evaluated
-   here on an occasional neighbour list, so the force loop stays lean) and ball-wall
-   contacts (fix oedometer). Six columns xx yy zz xy xz yz, compression positive (N m).
+   the (1-n)/V_m factor, over ball-ball contacts (the water law, evaluated here on the
+   neighbour list of the water pair style in use, pair water or gran/hooke/history/water,
+   so the force loop stays lean and no second list is built) and ball-wall contacts
+   (fix oedometer). Six columns xx yy zz xy xz yz, compression positive (N m).
    The branch runs from the centre to the middle of the overlap (ball-ball) or to the
    wall plane. Sum it per layer with compute reduce/chunk. */
 #ifdef COMPUTE_CLASS
@@ -20,7 +21,6 @@ class ComputeWaterStressAtom : public Compute {
   ComputeWaterStressAtom(class LAMMPS *, int, char **);
   ~ComputeWaterStressAtom() override;
   void init() override;
-  void init_list(int, class NeighList *) override;
   void compute_peratom() override;
   int pack_reverse_comm(int, int, double *) override;
   void unpack_reverse_comm(int, int *, double *) override;
@@ -29,7 +29,7 @@ class ComputeWaterStressAtom : public Compute {
  private:
   int nmax;
   double **stress;
-  class NeighList *list;
+  class WaterPair *pair;
   class FixOedometer *walls;
   WaterProperty water;
 };

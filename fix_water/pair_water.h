@@ -12,11 +12,12 @@
 #define FIX_WATER_PAIR_WATER_H
 
 #include "pair.h"
+#include "water_pair.h"
 #include "water_property.h"
 
 namespace LAMMPS_NS {
 
-class PairWater : public Pair {
+class PairWater : public Pair, public WaterPair {
  public:
   PairWater(class LAMMPS *);
   ~PairWater() override;
@@ -27,7 +28,8 @@ class PairWater : public Pair {
   void init_style() override;
   double init_one(int, int) override;
 
-  void activate() { activated = 1; }
+  void activate() override { activated = 1; }
+  class NeighList *water_list() const override { return list; }
 
  private:
   WaterProperty water;
