@@ -4,12 +4,19 @@
 #include "activate_water.h"
 #include "adopt_contact_history.h"
 #include "compute_water_stress_atom.h"
+#include "fix_contact_history.h"
 #include "fix_oedometer.h"
+#include "pair_gran_hooke_history_water.h"
 #include "pair_water.h"
 
 using namespace LAMMPS_NS;
 
 static Pair *pair_water_creator(LAMMPS *lmp) { return new PairWater(lmp); }
+static Pair *pair_fused_creator(LAMMPS *lmp) { return new PairGranHookeHistoryWater(lmp); }
+static Fix *fix_contact_history_creator(LAMMPS *lmp, int narg, char **arg)
+{
+  return new FixContactHistory(lmp, narg, arg);
+}
 static Fix *fix_oedometer_creator(LAMMPS *lmp, int narg, char **arg) { return new FixOedometer(lmp, narg, arg); }
 static Compute *compute_water_stress_creator(LAMMPS *lmp, int narg, char **arg)
 {
@@ -32,7 +39,17 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   plugin.creator.v1 = (lammpsplugin_factory1 *) &pair_water_creator;
   (*register_plugin)(&plugin, lmp);
 
+  plugin.name = "gran/hooke/history/water";
+  plugin.info = "gran/hooke/history and the water element in one contact loop";
+  plugin.creator.v1 = (lammpsplugin_factory1 *) &pair_fused_creator;
+  (*register_plugin)(&plugin, lmp);
+
   plugin.style = "fix";
+  plugin.name = "CONTACT_HISTORY";
+  plugin.info = "contact history of gran/hooke/history/water (made by the pair)";
+  plugin.creator.v2 = (lammpsplugin_factory2 *) &fix_contact_history_creator;
+  (*register_plugin)(&plugin, lmp);
+
   plugin.name = "oedometer";
   plugin.info = "six servo-controlled oedometer walls with water contacts";
   plugin.creator.v2 = (lammpsplugin_factory2 *) &fix_oedometer_creator;
