@@ -2,6 +2,8 @@
 
 #include "error.h"
 #include "fix.h"
+#include "fix_contact_history.h"
+#include "force.h"
 #include "modify.h"
 #include "utils.h"
 
@@ -13,6 +15,8 @@ using namespace LAMMPS_NS;
 namespace {
 const std::string PLACEHOLDER = "NEIGH_HISTORY_HH_DUMMY";    // made by the pair_style command
 const std::string HISTORY = "NEIGH_HISTORY_HH";
+const std::string GRANULAR_STYLE = "NEIGH_HISTORY";          // LAMMPS's history fix
+const std::string FUSED_STYLE = "CONTACT_HISTORY";            // that of gran/hooke/history/water
 
 // Modify keeps the restart's fix IDs protected; a derived class may name them, and the
 // member pointers it forms are typed on Modify, so they apply to the real object.
@@ -23,35 +27,58 @@ struct RestartInfo : Modify {
   static constexpr auto peratom_styles = &RestartInfo::style_restart_peratom;
 };
 
-int rename(char **ids, char **styles, int n, const std::string &target)
+struct Target {
+  std::string id, style;
+};
+
+void replace(char *&text, const std::string &with)
 {
-  int renamed = 0;
+  delete[] text;
+  text = utils::strdup(with);
+}
+
+// Renames the contact histories of the restart (of either style) to the target; returns
+// how many there are.
+int adopt(char **ids, char **styles, int n, const Target &target)
+{
+  int found = 0;
   for (int i = 0; i < n; i++) {
-    if (strcmp(styles[i], "NEIGH_HISTORY") != 0) continue;
-    delete[] ids[i];
-    ids[i] = utils::strdup(target);
-    renamed++;
+    if (styles[i] != GRANULAR_STYLE && styles[i] != FUSED_STYLE) continue;
+    replace(ids[i], target.id);
+    replace(styles[i], target.style);
+    found++;
   }
-  return renamed;
+  return found;
+}
+
+// The history fix the pair style just defined will look for.
+Target target_of(LAMMPS *lmp)
+{
+  if (lmp->force->pair_match("gran/hooke/history/water", 1)) {
+    if (lmp->modify->get_fix_by_id(FixContactHistory::ID))
+      lmp->error->all(FLERR, "adopt_contact_history: use it before the first run after read_restart");
+    return {FixContactHistory::ID, FUSED_STYLE};
+  }
+  std::string id;
+  for (auto fix : lmp->modify->get_fix_list())
+    if (utils::strmatch(fix->id, "^" + PLACEHOLDER)) {
+      if (!id.empty()) lmp->error->all(FLERR, "adopt_contact_history: more than one granular history pair");
+      id = HISTORY + std::string(fix->id).substr(PLACEHOLDER.size());
+    }
+  if (id.empty())
+    lmp->error->all(FLERR, "adopt_contact_history: define the granular pair style (after read_restart) first");
+  return {id, GRANULAR_STYLE};
 }
 }    // namespace
 
 void AdoptContactHistory::command(int narg, char ** /*arg*/)
 {
   if (narg != 0) error->all(FLERR, "adopt_contact_history takes no arguments");
-  std::string target;
-  for (auto fix : modify->get_fix_list())
-    if (utils::strmatch(fix->id, "^" + PLACEHOLDER)) {
-      if (!target.empty()) error->all(FLERR, "adopt_contact_history: more than one granular history pair");
-      target = HISTORY + std::string(fix->id).substr(PLACEHOLDER.size());
-    }
-  if (target.empty())
-    error->all(FLERR, "adopt_contact_history: define the granular pair style (after read_restart) first");
-
-  int global = rename(modify->*RestartInfo::global_ids, modify->*RestartInfo::global_styles,
-                      modify->nfix_restart_global, target);
-  int peratom = rename(modify->*RestartInfo::peratom_ids, modify->*RestartInfo::peratom_styles,
-                       modify->nfix_restart_peratom, target);
+  Target target = target_of(lmp);
+  int global = adopt(modify->*RestartInfo::global_ids, modify->*RestartInfo::global_styles,
+                     modify->nfix_restart_global, target);
+  int peratom = adopt(modify->*RestartInfo::peratom_ids, modify->*RestartInfo::peratom_styles,
+                      modify->nfix_restart_peratom, target);
   if (global > 1 || peratom > 1)
     error->all(FLERR, "adopt_contact_history: the restart holds more than one contact history");
   if (peratom == 0) error->warning(FLERR, "adopt_contact_history: the restart holds no contact history");
