@@ -13,8 +13,9 @@ MASS = DENSITY * 4.0 / 3.0 * np.pi * RADIUS**3
 
 
 def system(positions, radii=None, newton="on", walls=(-0.01, 0.01, -0.01, 0.01, -0.01, 0.01),
-           wall_water="rigid", friction=0.5, box=0.02, log=None) -> Engine:
-    """Spheres between oedometer walls: granular Hooke (K_ball/2) + water, no damping."""
+           wall_water="rigid", friction=0.5, box=0.02, log=None, contacts="contacts") -> Engine:
+    """Spheres between oedometer walls: granular Hooke (K_ball/2) + water, no damping;
+    contacts the deck fragment of the pair style (contacts: hybrid/overlay, contacts_fused)."""
     e = Engine(log_file=log)
     e.fragment("system", newton=newton, box_lo_x=-box, box_hi_x=box, box_lo_y=-box, box_hi_y=box,
                box_lo_z=-box, box_hi_z=box)
@@ -23,17 +24,17 @@ def system(positions, radii=None, newton="on", walls=(-0.01, 0.01, -0.01, 0.01, 
         e.command(f"create_atoms 1 single {float(p[0])!r} {float(p[1])!r} {float(p[2])!r}")
     for i, r in enumerate(radii, start=1):
         e.command(f"set atom {i} diameter {float(2 * r)!r} density {DENSITY}")
-    styles(e, walls, wall_water, friction)
+    styles(e, walls, wall_water, friction, contacts)
     e.command("compute water_stress all water/stress/atom")
     return e
 
 
 def styles(e: Engine, walls=(-0.01, 0.01, -0.01, 0.01, -0.01, 0.01), wall_water="rigid",
-           friction=0.5) -> None:
+           friction=0.5, contacts="contacts", water_state="") -> None:
     """Everything after atoms and box (also after a read_restart): properties, contacts,
-    walls, integration."""
+    walls, integration; water_state "active" when restoring a state with the water on."""
     e.fragment("water_properties")
-    e.fragment("contacts", water_state="", kn_contact=0.5 * K_BALL, kt_contact=0.5 * K_BALL,
+    e.fragment(contacts, water_state=water_state, kn_contact=0.5 * K_BALL, kt_contact=0.5 * K_BALL,
                friction=friction, skin_m=0.2 * RADIUS)
     xlo, xhi, ylo, yhi, zlo, zhi = walls
     e.fragment("walls", xlo=xlo, xhi=xhi, ylo=ylo, yhi=yhi, zlo=zlo, zhi=zhi, kn_contact=K_BALL * K_WALL / (K_BALL + K_WALL),
