@@ -1,8 +1,11 @@
 #!/usr/bin/env python
 """Cost of the water element: time per atom-step of a seated 25 x 25 x 5 simple-cubic
-lattice (r = 1.5 mm, Table 1) between the oedometer walls, in one process, first with
-granular contacts only, then with granular + water (active, K_w = 264 K_ball), same steps.
-Last line: water_overhead_ratio=X (target X <= 1.2)."""
+lattice (r = 1.5 mm, Table 1) between the oedometer walls, in one process, with granular
+contacts only (bare), with granular + water under hybrid/overlay (overlay) and with the
+two in one contact loop, pair gran/hooke/history/water (fused); water active, K_w = 264
+K_ball; the three interleaved in one run, same steps, best of the repeats.
+Last lines: water_overhead_ratio=X (overlay / bare, target X <= 1.2) and
+fused_overhead_ratio=X (fused / bare, target X <= 1.10)."""
 from __future__ import annotations
 
 import os
@@ -24,7 +27,13 @@ K_BALL, K_WALL, RADIUS, DENSITY = 1.4e5, 7.0e5, 1.5e-3, 2650.0
 NX, NY, NZ = 25, 25, 5
 
 
-def build(water: bool) -> tuple[Engine, float]:
+KINDS = ("bare", "overlay", "fused")
+LABELS = {"bare": "granular only", "overlay": "granular + water (hybrid/overlay)",
+          "fused": "gran/hooke/history/water (fused)"}
+
+
+def build(kind: str) -> tuple[Engine, float]:
+    water = kind != "bare"
     e = Engine()
     d = 2 * RADIUS
     walls = dict(xlo=0.0, xhi=NX * d, ylo=0.0, yhi=NY * d, zlo=0.0, zhi=NZ * d)
@@ -34,8 +43,8 @@ def build(water: bool) -> tuple[Engine, float]:
     e.fragment("lattice", diameter_m=d, density_kg_m3=DENSITY, nx=NX, ny=NY, nz=NZ)
     e.fragment("water_properties")
     if water:
-        e.fragment("contacts", water_state="", kn_contact=0.5 * K_BALL, kt_contact=0.5 * K_BALL,
-                   friction=0.5, skin_m=0.1 * RADIUS)
+        e.fragment("contacts" if kind == "overlay" else "contacts_fused", water_state="",
+                   kn_contact=0.5 * K_BALL, kt_contact=0.5 * K_BALL, friction=0.5, skin_m=0.1 * RADIUS)
     else:  # the same solid contact without the overlay
         e.command(f"pair_style gran/hooke/history {0.5 * K_BALL} {0.5 * K_BALL} 0.0 0.0 0.5 0",
                   "pair_coeff * *", f"neighbor {0.1 * RADIUS} bin", "neigh_modify delay 0 every 1 check yes")
@@ -67,17 +76,17 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=4000)
     parser.add_argument("--repeats", type=int, default=6)
     args = parser.parse_args()
-    engines = {water: build(water)[0] for water in (False, True)}
-    best = {False: float("inf"), True: float("inf")}
-    for _ in range(args.repeats):  # interleaved, so a drift of the machine hits both alike
-        for water, e in engines.items():
-            best[water] = min(best[water], time_per_atom_step(e, args.steps))
-    for water, e in engines.items():
-        label = "granular + water" if water else "granular only"
-        print(f"{label:18s}: {best[water] * 1e9:8.1f} ns per atom-step ({args.steps} steps, best of "
+    engines = {kind: build(kind)[0] for kind in KINDS}
+    best = dict.fromkeys(KINDS, float("inf"))
+    for _ in range(args.repeats):  # interleaved, so a drift of the machine hits all alike
+        for kind, e in engines.items():
+            best[kind] = min(best[kind], time_per_atom_step(e, args.steps))
+    for kind, e in engines.items():
+        print(f"{LABELS[kind]:34s}: {best[kind] * 1e9:8.1f} ns per atom-step ({args.steps} steps, best of "
               f"{args.repeats} interleaved, {e.nprocs} rank(s))")
         e.close()
-    print(f"water_overhead_ratio={best[True] / best[False]:.3f}")
+    print(f"water_overhead_ratio={best['overlay'] / best['bare']:.3f}")
+    print(f"fused_overhead_ratio={best['fused'] / best['bare']:.3f}")
 
 
 if __name__ == "__main__":
