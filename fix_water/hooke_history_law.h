@@ -16,8 +16,12 @@ struct HookeHistoryLaw {
   double xmu = 0.0;                     // Coulomb friction coefficient
   int limit_damping = 0;                // 1: no attractive normal force from damping
 
+  // Whether the effective mass enters at all: with no damping, meff only multiplies zeros.
+  bool damped() const { return gamman != 0.0 || gammat != 0.0; }
+
   // One overlapping pair: del = x_i - x_j at distance r (rsq = r^2), vr = v_i - v_j,
-  // wr = (rad_i omega_i + rad_j omega_j) / r, meff the effective mass. Advances and
+  // wr = (rad_i omega_i + rad_j omega_j) / r, meff the effective mass (any value when
+  // not damped()). Advances and
   // rotates the shear displacement when `update` (not during setup). Returns the normal
   // force over r (ccel); fs the tangential force on i.
   double contact(const double *del, double rsq, double r, double radsum, const double *vr,
@@ -38,16 +42,20 @@ struct HookeHistoryLaw {
                      vt[2] - (del[1] * wr[0] - del[0] * wr[1])};
     if (update)
       for (int k = 0; k < 3; k++) shear[k] += vtr[k] * dt;
-    double shrmag = sqrt(shear[0] * shear[0] + shear[1] * shear[1] + shear[2] * shear[2]);
+    // |shear| before the rotation, only ever compared with zero: its square will do
+    double shrsq = shear[0] * shear[0] + shear[1] * shear[1] + shear[2] * shear[2];
     double rsht = (shear[0] * del[0] + shear[1] * del[1] + shear[2] * del[2]) * rsqinv;
     if (update)
       for (int k = 0; k < 3; k++) shear[k] -= rsht * del[k];
 
     for (int k = 0; k < 3; k++) fs[k] = -(kt * shear[k] + meff * gammat * vtr[k]);
-    double fsmag = sqrt(fs[0] * fs[0] + fs[1] * fs[1] + fs[2] * fs[2]);
+    double fssq = fs[0] * fs[0] + fs[1] * fs[1] + fs[2] * fs[2];
     double fn = xmu * fabs(ccel * r);
-    if (fsmag > fn) {    // sliding: the spring is cut back to the Coulomb limit
-      if (shrmag != 0.0) {
+    // |fs| > fn decided as the original does (with the root), but the root taken only
+    // near the limit: |fs| > fn needs |fs|^2 > 0.99 fn^2 whatever the rounding
+    if (fssq > 0.99 * fn * fn && sqrt(fssq) > fn) {    // sliding: cut back to the Coulomb limit
+      double fsmag = sqrt(fssq);
+      if (shrsq != 0.0) {
         for (int k = 0; k < 3; k++) {
           double viscous = meff * gammat * vtr[k] / kt;
           shear[k] = (fn / fsmag) * (shear[k] + viscous) - viscous;

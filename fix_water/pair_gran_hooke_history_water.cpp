@@ -139,18 +139,25 @@ void PairGranHookeHistoryWater::compute(int eflag, int vflag)
   const double *kw = water.kw;
   double **x0 = water.x0;
   double *const *firstshear = history->firstshear();
+  const bool damped = solid.damped();
 
   for (int ii = 0; ii < list->inum; ii++) {
     const int i = list->ilist[ii];
-    const double radi = radius[i];
+    const double xi[3] = {x[i][0], x[i][1], x[i][2]};
+    const double vi[3] = {v[i][0], v[i][1], v[i][2]};
+    const double omegai[3] = {omega[i][0], omega[i][1], omega[i][2]};
+    const double radi = radius[i], mi = rmass[i], kwi = kw[i];
+    const double *x0i = x0[i];
+    const bool frozeni = mask[i] & freeze_group_bit;
     const int *jlist = list->firstneigh[i];
     const int jnum = list->numneigh[i];
     double *shear_i = firstshear[i];
+    double fi[3] = {0.0, 0.0, 0.0}, ti[3] = {0.0, 0.0, 0.0};    // on i, summed over its neighbours
 
     for (int jj = 0; jj < jnum; jj++) {
       const int j = jlist[jj] & NEIGHMASK;
       double *shear = &shear_i[3 * jj];
-      const double del[3] = {x[i][0] - x[j][0], x[i][1] - x[j][1], x[i][2] - x[j][2]};
+      const double del[3] = {xi[0] - x[j][0], xi[1] - x[j][1], xi[2] - x[j][2]};
       const double rsq = del[0] * del[0] + del[1] * del[1] + del[2] * del[2];
       const double radj = radius[j];
       const double radsum = radi + radj;
@@ -161,44 +168,46 @@ void PairGranHookeHistoryWater::compute(int eflag, int vflag)
 
       const double r = sqrt(rsq);
       const double rinv = 1.0 / r;
-      const double vr[3] = {v[i][0] - v[j][0], v[i][1] - v[j][1], v[i][2] - v[j][2]};
-      const double wr[3] = {(radi * omega[i][0] + radj * omega[j][0]) * rinv,
-                            (radi * omega[i][1] + radj * omega[j][1]) * rinv,
-                            (radi * omega[i][2] + radj * omega[j][2]) * rinv};
-      double meff = rmass[i] * rmass[j] / (rmass[i] + rmass[j]);
-      if (mask[i] & freeze_group_bit) meff = rmass[j];
-      if (mask[j] & freeze_group_bit) meff = rmass[i];
+      const double vr[3] = {vi[0] - v[j][0], vi[1] - v[j][1], vi[2] - v[j][2]};
+      const double wr[3] = {(radi * omegai[0] + radj * omega[j][0]) * rinv,
+                            (radi * omegai[1] + radj * omega[j][1]) * rinv,
+                            (radi * omegai[2] + radj * omega[j][2]) * rinv};
+      double meff = 0.0;    // only the damping terms use it (a division a pair saved)
+      if (damped) {
+        const double mj = rmass[j];
+        meff = mi * mj / (mi + mj);
+        if (frozeni) meff = mj;
+        if (mask[j] & freeze_group_bit) meff = mi;
+      }
 
       double fs[3];
       const double ccel = solid.contact(del, rsq, r, radsum, vr, wr, meff, dt, update_shear, shear, fs);
-      const bool wet = kw[i] > 0.0 && kw[j] > 0.0;
-      const double fwater = wet ? water_force(r, radsum - r, radsum, x0[i], x0[j], kw[i], kw[j]) : 0.0;
+      const double kwj = kw[j];
+      const bool wet = kwi > 0.0 && kwj > 0.0;
+      const double fwater = wet ? water_force(r, radsum - r, radsum, x0i, x0[j], kwi, kwj) : 0.0;
 
       const double fnormal = ccel + fwater * rinv;    // both along del, over r
-      const double fx = del[0] * fnormal + fs[0];
-      const double fy = del[1] * fnormal + fs[1];
-      const double fz = del[2] * fnormal + fs[2];
-      f[i][0] += fx;
-      f[i][1] += fy;
-      f[i][2] += fz;
+      const double fpair[3] = {del[0] * fnormal + fs[0], del[1] * fnormal + fs[1], del[2] * fnormal + fs[2]};
       const double tor[3] = {rinv * (del[1] * fs[2] - del[2] * fs[1]), rinv * (del[2] * fs[0] - del[0] * fs[2]),
                              rinv * (del[0] * fs[1] - del[1] * fs[0])};
-      torque[i][0] -= radi * tor[0];
-      torque[i][1] -= radi * tor[1];
-      torque[i][2] -= radi * tor[2];
-      if (newton_pair || j < nlocal) {
-        f[j][0] -= fx;
-        f[j][1] -= fy;
-        f[j][2] -= fz;
-        torque[j][0] -= radj * tor[0];
-        torque[j][1] -= radj * tor[1];
-        torque[j][2] -= radj * tor[2];
+      for (int k = 0; k < 3; k++) {
+        fi[k] += fpair[k];
+        ti[k] -= radi * tor[k];
       }
+      if (newton_pair || j < nlocal)
+        for (int k = 0; k < 3; k++) {
+          f[j][k] -= fpair[k];
+          torque[j][k] -= radj * tor[k];
+        }
       if (evflag) {
         // the water spring's energy, K c^2 / 2 = F^2 / 2K (the solid's is not tallied, as in GRANULAR)
-        double evdwl = eflag && wet ? 0.5 * fwater * fwater / water_series(kw[i], kw[j]) : 0.0;
-        ev_tally_xyz(i, j, nlocal, newton_pair, evdwl, 0.0, fx, fy, fz, del[0], del[1], del[2]);
+        double evdwl = eflag && wet ? 0.5 * fwater * fwater / water_series(kwi, kwj) : 0.0;
+        ev_tally_xyz(i, j, nlocal, newton_pair, evdwl, 0.0, fpair[0], fpair[1], fpair[2], del[0], del[1], del[2]);
       }
+    }
+    for (int k = 0; k < 3; k++) {
+      f[i][k] += fi[k];
+      torque[i][k] += ti[k];
     }
   }
 }
