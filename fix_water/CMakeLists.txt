@@ -22,6 +22,7 @@ add_library(fixwaterplugin MODULE
   water_pair.cpp pair_gran_hooke_history_water.cpp fix_contact_history.cpp)
 target_include_directories(fixwaterplugin PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${LAMMPS_PY_DIR}/include/lammps)
 target_compile_definitions(fixwaterplugin PRIVATE LAMMPS_VERSION_STRING="${LAMMPS_VERSION_STRING}")
-target_compile_options(fixwaterplugin PRIVATE -Wall -Wextra -Wno-unused-parameter)
+# -fno-math-errno: sqrt is one instruction (no errno branch), as in the wheel's liblammps
+target_compile_options(fixwaterplugin PRIVATE -Wall -Wextra -Wno-unused-parameter -fno-math-errno)
 target_link_libraries(fixwaterplugin PRIVATE ${LAMMPS_PY_DIR}/liblammps.so)
 set_target_properties(fixwaterplugin PROPERTIES PREFIX "")
