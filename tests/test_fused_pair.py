@@ -2,6 +2,11 @@
 gran/hooke/history + water: the same forces, torques and water stress to round-off along
 a run where contacts slide, open and form; newton off too; the shear history across
 write_restart / clear / read_restart, within the style and handed between the styles."""
+import json
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -9,6 +14,8 @@ from porewater.engine import Engine
 from sliding import TIMESTEP, WALLS, contacts_of, sliding_packing, water_stress
 from small import K_BALL, RADIUS, forces, styles, system
 
+HERE = Path(__file__).resolve().parent
+MPIRUN = Path(sys.executable).parent / "mpirun"
 OVERLAY, FUSED = "contacts", "contacts_fused"
 STEPS, CHUNK = 3000, 500
 # Both sum the same terms in another order (solid and water in one update, F_w / r as
@@ -150,3 +157,39 @@ def test_a_restored_sliding_run_goes_on_as_the_unbroken_one(tmp_path):
     f, t = state(unbroken)
     g, u = state(restored)
     assert relative(f, g) < ROUNDOFF and relative(t, u) < ROUNDOFF
+
+
+# --- MPI -----------------------------------------------------------------------------
+
+def _mpi_run(ranks, tmp_path):
+    out = tmp_path / f"fused_np{ranks}.json"
+    r = subprocess.run([str(MPIRUN), "-np", str(ranks), sys.executable, str(HERE / "mpi_fused_script.py"), str(out)],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr + r.stdout  # stdout: mpirun's own messages
+    return json.loads(out.read_text())
+
+
+@pytest.fixture(scope="module")
+def mpi_results(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("fused_mpi")
+    return _mpi_run(1, tmp), _mpi_run(2, tmp)
+
+
+@pytest.mark.parametrize("newton", ["on", "off"])
+def test_two_ranks_equal_serial(mpi_results, newton):
+    """The sliding run on 2 ranks: atoms (and their contact histories) migrate between the
+    ranks, ghosts carry contacts; forces, torques and water stress as in serial."""
+    one, two = (r[newton] for r in mpi_results)
+    assert two["ranks"] == 2 and two["nghost_rank0"] > 0
+    start, end = (set(ids) for ids in two["owned_rank0"])
+    assert 0 < len(start) < 125 and start != end  # split, and atoms changed rank
+    for key in ("forces", "torques", "stress"):
+        assert relative(np.array(one[key]), np.array(two[key])) < ROUNDOFF, key
+
+
+@pytest.mark.parametrize("newton", ["on", "off"])
+def test_restart_on_two_ranks_goes_on_as_the_unbroken_run(mpi_results, newton):
+    for result in mpi_results:
+        run = result[newton]
+        for key in ("forces", "torques", "stress"):
+            assert relative(np.array(run[key]), np.array(run["restored"][key])) < ROUNDOFF, key

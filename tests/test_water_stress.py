@@ -1,5 +1,6 @@
 """Per-atom water stress (Eq 36 sums) and forces on a small random packing against an
-independent numpy calculation; newton on and off agree."""
+independent numpy calculation, under hybrid/overlay (contacts) and the fused pair style
+(contacts_fused); newton on and off agree."""
 import numpy as np
 import pytest
 
@@ -9,11 +10,14 @@ from small import K_BALL, K_WALL, RADIUS, set_by_id, system
 N_SIDE = 4
 
 
-def build(newton, seed=3, wall_water="rigid"):
+CONTACTS = ["contacts", "contacts_fused"]
+
+
+def build(newton, seed=3, wall_water="rigid", contacts="contacts"):
     x = jittered_packing(N_SIDE, RADIUS, seed=seed)
     span = N_SIDE * 2 * RADIUS * 0.995
     walls = (0.2 * RADIUS, span - 0.2 * RADIUS, 0.2 * RADIUS, span - 0.2 * RADIUS, 0.2 * RADIUS, span - 0.2 * RADIUS)
-    e = system(x, newton=newton, walls=walls, wall_water=wall_water, box=0.03)
+    e = system(x, newton=newton, walls=walls, wall_water=wall_water, box=0.03, contacts=contacts)
     e.command("run 0", "activate_water")
     rng = np.random.default_rng(seed)
     kw = rng.uniform(1e6, 5e7, len(x))
@@ -35,9 +39,10 @@ def dry_forces(e):
     return e.gather("f", 3)
 
 
+@pytest.mark.parametrize("contacts", CONTACTS)
 @pytest.mark.parametrize("wall_water", ["rigid", "series"])
-def test_water_stress_and_forces_match_numpy(wall_water):
-    e, x0, x, kw, walls = build("on", wall_water=wall_water)
+def test_water_stress_and_forces_match_numpy(wall_water, contacts):
+    e, x0, x, kw, walls = build("on", wall_water=wall_water, contacts=contacts)
     f_total = e.gather("f", 3)
     ids = e.atoms("id")
     stress = np.empty((len(x), 6))
@@ -52,10 +57,11 @@ def test_water_stress_and_forces_match_numpy(wall_water):
     assert np.allclose(f_water, f_ref, rtol=1e-8, atol=1e-8 * np.abs(f_ref).max())
 
 
-def test_newton_on_and_off_agree():
+@pytest.mark.parametrize("contacts", CONTACTS)
+def test_newton_on_and_off_agree(contacts):
     results = []
     for newton in ("on", "off"):
-        e, *_ = build(newton)
+        e, *_ = build(newton, contacts=contacts)
         ids = e.atoms("id")
         stress = np.empty((len(ids), 6))
         stress[ids - 1] = e.lmp.numpy.extract_compute("water_stress", 1, 2)[: len(ids)]
