@@ -73,8 +73,9 @@ def time_per_atom_step(e: Engine, steps: int) -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--steps", type=int, default=4000)
-    parser.add_argument("--repeats", type=int, default=6)
+    # short timed runs, many of them: on a shared machine a short one more often runs unpreempted
+    parser.add_argument("--steps", type=int, default=1000)
+    parser.add_argument("--repeats", type=int, default=20)
     args = parser.parse_args()
     engines = {kind: build(kind)[0] for kind in KINDS}
     best = dict.fromkeys(KINDS, float("inf"))
