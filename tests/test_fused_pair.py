@@ -193,3 +193,20 @@ def test_restart_on_two_ranks_goes_on_as_the_unbroken_run(mpi_results, newton):
         run = result[newton]
         for key in ("forces", "torques", "stress"):
             assert relative(np.array(run[key]), np.array(run["restored"][key])) < ROUNDOFF, key
+
+
+def test_redefining_the_style_keeps_the_history():
+    """pair_style given again (a new friction, as the packing stages do) only resets the
+    settings: the shear history stays. Under hybrid/overlay the sub-style is made anew and
+    its history is lost: the control."""
+    after = {}
+    for contacts in (OVERLAY, FUSED):
+        e = system([(0.0, 0.0, 0.0), (2 * RADIUS - 2e-6, 0.0, 0.0)], contacts=contacts)
+        e.command("velocity all set 0 0 0", "group slider id 2", "velocity slider set 0.0 1e-3 0.0",
+                  "fix hold all setforce 0.0 0.0 0.0", "run 20", "unfix hold", "velocity all set 0 0 0")
+        before = forces(e)
+        e.fragment(contacts, water_state="", kn_contact=0.5 * K_BALL, kt_contact=0.5 * K_BALL, friction=0.3,
+                   skin_m=0.2 * RADIUS)
+        after[contacts] = forces(e)
+    np.testing.assert_allclose(after[FUSED], before, rtol=1e-12, atol=1e-15)
+    assert abs(after[OVERLAY][1, 1]) < 1e-2 * abs(before[1, 1])
