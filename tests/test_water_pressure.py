@@ -353,7 +353,7 @@ def test_a_field_comes_back_only_into_its_own_layer_count(tmp_path):
 def test_activation_needs_pair_water_or_the_field():
     e = two_balls()
     e.command(f"pair_style gran/hooke/history {0.5 * K_BALL} {0.5 * K_BALL} 0.0 0.0 0.5 0", "pair_coeff * *")
-    with pytest.raises(EngineError, match="needs pair_style water .* or a fix water/pressure"):
+    with pytest.raises(EngineError, match="needs pair_style gran/hooke/history/water, water .* or a fix water/pressure"):
         e.command("activate_water")
     e = two_balls(pressure_layers=1)
     e.command(f"pair_style gran/hooke/history {0.5 * K_BALL} {0.5 * K_BALL} 0.0 0.0 0.5 0", "pair_coeff * *",
