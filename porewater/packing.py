@@ -24,7 +24,7 @@ from .records import Packed
 from .scene import Scene
 from .system import OedometerSystem
 
-PROTOCOL = 4  # raise when the generator changes: cached packings of another protocol are not reused
+PROTOCOL = 5  # raise when the generator changes: cached packings of another protocol are not reused
 # the packing equilibrates to its own criterion, so these DEM knobs do not shape it
 DEM_NOT_IN_PACKING = ("unbalanced_ratio", "servo_tolerance", "max_steps", "local_damping")
 FRICTION_TOLERANCE = 2e-3  # the search's tolerance on the compaction friction

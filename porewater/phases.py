@@ -13,11 +13,13 @@ import numpy as np
 from postproc import finite_volume as fv
 from postproc import porosity as porosity_mod
 from postproc import terzaghi
+from postproc.chain import row_layers
 
 from . import balance, packing
 from .engine import EngineError
 from .records import Calibration, Layer, Seated, Stage, Undrained
-from .solver import LayerSolution, solve_bisection, solve_broyden, stiffness_from_beta, warm_start
+from .contacts import ContactStiffness
+from .solver import LayerSolution, _stops, solve_bisection, solve_broyden, stiffness_from_beta, warm_start
 from .system import OedometerSystem, chain_model
 
 
@@ -178,6 +180,44 @@ def stage_start(index: int) -> str:
     return f"stage_{index - 1:03d}" if index > 1 else "undrained"
 
 
+# the layer solver on the closed form is cheap: run it to its own optimum, aimed ten times closer
+# than the stage's tolerance so that the DEM's equilibrium lands well inside it
+CHAIN_ITERATIONS, CHAIN_STALL, CHAIN_TIGHTER = 200, 8, 0.1
+
+
+def _chain_predicted(chain, scene, und: Undrained, evaluate, alpha, beta0, jac, on_iteration) -> LayerSolution:
+    """A lattice's stage: the layer solver run on the spring chain's closed form (instant),
+    then one DEM equilibrium at its answer. When the DEM's layers agree with the chain's
+    prediction within the stage's own tolerance (Eq 38 or the floor), that equilibrium is the
+    stage; otherwise the DEM solver goes on from there with the chain's Jacobian. The targets
+    the chain finds out of reach (best_attainable) are then known after one equilibrium, not
+    after a dozen (the lattice's columns are independent chains, docs/method.md s.3)."""
+    d = scene.dissipation
+    nx, ny, nz = scene.packing.lattice
+    w = und.walls_m
+    force = und.increment_pa * (w[1] - w[0]) * (w[3] - w[2]) / (nx * ny)
+    rows = row_layers(nz, d.layers)
+    k_s = ContactStiffness.of_scene(scene).ball_n_m
+    u0_chain = chain.layer_pore_pressure(np.full(nz, und.k_w_undrained_n_m), force, rows)
+
+    def closed_form(beta):
+        k_w = stiffness_from_beta(beta, und.k_w_undrained_n_m, k_s)[rows - 1]
+        return chain.layer_pore_pressure(k_w, force, rows) / u0_chain
+
+    predicted = solve_broyden(closed_form, alpha, beta0, jac, CHAIN_TIGHTER * d.tolerance,
+                              CHAIN_TIGHTER * d.absolute_floor, CHAIN_ITERATIONS, CHAIN_STALL)
+    u = evaluate(predicted.beta)
+    if on_iteration:
+        on_iteration(1, float(np.max(np.abs(u - alpha) / np.maximum(d.tolerance * alpha, d.absolute_floor))))
+    if np.all(np.abs(u - predicted.u_ratio) <= np.maximum(d.tolerance * alpha, d.absolute_floor)):
+        return LayerSolution(predicted.beta, u, _stops(u, alpha, d.tolerance, d.absolute_floor), 1,
+                             predicted.jacobian, predicted.history)
+    sol = solve_broyden(evaluate, alpha, predicted.beta, predicted.jacobian, d.tolerance, d.absolute_floor,
+                        d.max_iterations - 1, d.stall_iterations, on_iteration)
+    sol.iterations += 1
+    return sol
+
+
 def dissipate_stage(system: OedometerSystem, index: int, time_s: float, undrained_record: Undrained,
                     previous: Stage | None, dump_path: Path | None = None, on_iteration=None) -> Stage:
     """One stage of the paper's dissipation: the layers' K_w solved (Eq 35) so that each
@@ -211,7 +251,10 @@ def dissipate_stage(system: OedometerSystem, index: int, time_s: float, undraine
                              np.array([l.u_ratio for l in previous.layers]), [], 0,
                              np.asarray(previous.jacobian))
         beta0, jac = warm_start(prev, alpha, d.absolute_floor), prev.jacobian
-    if d.solver == "broyden":
+    chain = chain_model(s) if d.solver == "broyden" and d.lattice_predictor else None
+    if chain is not None:
+        sol = _chain_predicted(chain, s, und, evaluate, alpha, beta0, jac, on_iteration)
+    elif d.solver == "broyden":
         sol = solve_broyden(evaluate, alpha, beta0, jac, d.tolerance, d.absolute_floor,
                             d.max_iterations, d.stall_iterations, on_iteration)
     else:

@@ -167,6 +167,9 @@ class Dissipation(_Section):
                                 "(best_attainable)", ge=1)
     solver: Literal["broyden", "bisection"] = key(
         "broyden", "layer solver: broyden (all layers together) or bisection (the paper's Eqs 37-38)")
+    lattice_predictor: bool = key(
+        True, "lattice scenes (broyden): solve each stage's layers on the spring chain's closed form first and "
+        "confirm with one DEM equilibrium (docs/method.md s.3)")
     trial_start: Literal["stage", "previous_trial"] = key(
         "previous_trial", "where each solver trial starts: the stage's state (frictional packings) or the "
         "previous trial")

@@ -89,13 +89,13 @@ class OedometerSystem:
         return self.scene.water.model == "springs"
 
     def set_contacts(self, friction: float) -> None:
+        """The solid contact (GRANULAR's gran/hooke/history law) and the water element, with
+        their contact history kept when the style is given again (a new friction)."""
         k = self.stiffness
         common = dict(kn_contact=k.ball_ball_n_m, kt_contact=k.tangential_n_m, friction=friction,
                       skin_m=self.scene.dem.neighbor_skin_fraction * self.radius_m)
-        if self.springs:
-            self.engine.fragment("contacts", water_state="active" if self.water_active else "", **common)
-        else:
-            self.engine.fragment("contacts_solid", **common)
+        # one pass over the contacts for solid and water (the field leaves K_w at zero)
+        self.engine.fragment("contacts_fused", water_state="active" if self.water_active else "", **common)
 
     def define_styles(self, walls, friction: float | None = None) -> None:
         """Everything after atoms and box: the same on a fresh build and on a restore."""
