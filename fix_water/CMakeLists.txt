@@ -19,7 +19,7 @@ endif()
 add_library(fixwaterplugin MODULE
   plugin.cpp water_property.cpp pair_water.cpp fix_oedometer.cpp fix_water_pressure.cpp
   compute_water_stress_atom.cpp activate_water.cpp adopt_contact_history.cpp
-  water_pair.cpp pair_gran_hooke_history_water.cpp fix_contact_history.cpp)
+  water_pair.cpp pair_gran_hooke_history_water.cpp fix_contact_history.cpp compute_contact_local.cpp)
 target_include_directories(fixwaterplugin PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${LAMMPS_PY_DIR}/include/lammps)
 target_compile_definitions(fixwaterplugin PRIVATE LAMMPS_VERSION_STRING="${LAMMPS_VERSION_STRING}")
 # -fno-math-errno: sqrt is one instruction (no errno branch), as in the wheel's liblammps

@@ -37,6 +37,7 @@ class PairGranHookeHistoryWater : public Pair, public WaterPair {
 
   void activate() override { activated = 1; }
   class NeighList *water_list() const override { return list; }
+  double solid_normal_stiffness() const override { return solid.kn; }
 
  private:
   HookeHistoryLaw solid;

@@ -3,6 +3,7 @@
 
 #include "activate_water.h"
 #include "adopt_contact_history.h"
+#include "compute_contact_local.h"
 #include "compute_water_stress_atom.h"
 #include "fix_contact_history.h"
 #include "fix_oedometer.h"
@@ -22,6 +23,10 @@ static Fix *fix_oedometer_creator(LAMMPS *lmp, int narg, char **arg) { return ne
 static Fix *fix_water_pressure_creator(LAMMPS *lmp, int narg, char **arg)
 {
   return new FixWaterPressure(lmp, narg, arg);
+}
+static Compute *compute_contact_local_creator(LAMMPS *lmp, int narg, char **arg)
+{
+  return new ComputeContactLocal(lmp, narg, arg);
 }
 static Compute *compute_water_stress_creator(LAMMPS *lmp, int narg, char **arg)
 {
@@ -69,6 +74,11 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   plugin.name = "water/stress/atom";
   plugin.info = "per-atom water stress (Eq 36)";
   plugin.creator.v2 = (lammpsplugin_factory2 *) &compute_water_stress_creator;
+  (*register_plugin)(&plugin, lmp);
+
+  plugin.name = "contact/local";
+  plugin.info = "the contact network: solid normal and water force per contact";
+  plugin.creator.v2 = (lammpsplugin_factory2 *) &compute_contact_local_creator;
   (*register_plugin)(&plugin, lmp);
 
   plugin.style = "command";

@@ -14,6 +14,8 @@ class WaterPair {
   // The pair's half neighbour list (of atom_style sphere atoms): every overlapping pair is
   // in it while the list is current, i.e. from the first run's setup on.
   virtual class NeighList *water_list() const = 0;
+  // The solid contact's normal stiffness (Hooke, N/m), or 0 when another style carries it.
+  virtual double solid_normal_stiffness() const { return 0.0; }
 
   // The water pair style in use, or nullptr.
   static WaterPair *lookup(class LAMMPS *lmp);

@@ -1,1 +1,6 @@
-"""DEM pore-water pressure with water elements (Cui, Chan & Nouri 2017) on LAMMPS."""
+"""DEM pore-water pressure with water elements (Cui, Chan & Nouri 2017) on LAMMPS.
+
+porewater.load_run(DIR) reads a finished run's results (porewater.results)."""
+from .results import Run, RunNotFinishedError, load_run
+
+__all__ = ["Run", "RunNotFinishedError", "load_run"]

@@ -274,7 +274,7 @@ def dissipate_stage(system: OedometerSystem, index: int, time_s: float, undraine
                   sol.iterations, steps[0], time.perf_counter() - t0, w["unbalanced_ratio"],
                   w["servo_error"], system.dt, layers=layers, jacobian=sol.jacobian.tolist())
     if dump_path is not None:
-        system.dump(dump_path, last_porosity[0])
+        system.dump(dump_path, last_porosity[0], time_s=time_s)
     system.checkpoint(f"stage_{index:03d}")
     return stage
 
@@ -370,7 +370,7 @@ def field_stage(system: OedometerSystem, index: int, time_s: float, und: Undrain
                   steps, time.perf_counter() - t0, w["unbalanced_ratio"], w["servo_error"], system.dt,
                   "terzaghi", "pressure", layers=layers)
     if dump_path is not None:
-        system.dump(dump_path, None, p)
+        system.dump(dump_path, None, p, time_s)
     system.checkpoint(f"stage_{index:03d}")
     return stage
 
@@ -446,6 +446,6 @@ def darcy_stage(system: OedometerSystem, index: int, time_s: float, und: Undrain
                   "darcy", s.water.model, d.theta, float(drained.sum()), float(sol.residual_m3.sum()), layers,
                   model={**sol.model.to_dict(), "carried_m3": sol.residual_m3.tolist()})
     if dump_path is not None:
-        system.dump(dump_path, last["porosity"], sol.u_pa)
+        system.dump(dump_path, last["porosity"], sol.u_pa, time_s)
     system.checkpoint(f"stage_{index:03d}")
     return stage

@@ -140,8 +140,7 @@ def run_scene(scene: Scene, out, resume: bool = False, force: bool = False) -> d
     # see its old checkpoints and take another path through the phases (a deadlock)
     resume = resume and not force
     if resume and run.finished:
-        if not run.same_scene(scene):
-            raise RunExistsError(f"--resume: the scene differs from the one {run.root} was run with")
+        run.check_resumable(scene)
         if os.environ.get("PMI_RANK", "0") == "0":  # before LAMMPS starts: the rank from MPICH's launcher
             print(f"{run.root} holds this run, finished: nothing to do (--force reruns it)", file=sys.stderr)
         return run.summary()

@@ -28,9 +28,25 @@ class RunExistsError(RuntimeError):
     """The directory holds a run that this call may not overwrite or continue."""
 
 
+# keys a --resume may change: they bound the work of what is still to compute, or shape only
+# its outputs, and change nothing already computed
+RESUMABLE_KEYS = ("description", "dem.max_steps", "dissipation.max_iterations", "undrained.max_iterations",
+                  "output.dump")
+
+
 def scene_data(scene: Scene) -> dict:
     """The scene as resolved, as plain JSON data (what scene.json holds)."""
     return json.loads(scene.model_dump_json())
+
+
+def _flat(data: dict, prefix: str = "") -> dict:
+    out = {}
+    for name, value in data.items():
+        if isinstance(value, dict):
+            out.update(_flat(value, f"{prefix}{name}."))
+        else:
+            out[prefix + name] = value
+    return out
 
 
 class RunDirectory:
@@ -52,6 +68,23 @@ class RunDirectory:
     def same_scene(self, scene: Scene) -> bool:
         stored = self.root / "scene.json"
         return stored.exists() and json.loads(stored.read_text()) == scene_data(scene)
+
+    def scene_changes(self, scene: Scene) -> list[tuple[str, object, object]]:
+        """(key, stored value, new value) for every key in which scene differs from the one the
+        run was started with (every key when there is none)."""
+        stored = self.root / "scene.json"
+        old = _flat(json.loads(stored.read_text())) if stored.exists() else {}
+        new = _flat(scene_data(scene))
+        return [(k, old.get(k), new.get(k)) for k in sorted(set(old) | set(new)) if old.get(k) != new.get(k)]
+
+    def check_resumable(self, scene: Scene) -> None:
+        """A --resume may change only RESUMABLE_KEYS; any other change is refused, listed."""
+        refused = [c for c in self.scene_changes(scene) if c[0] not in RESUMABLE_KEYS]
+        if refused:
+            listed = "; ".join(f"{k}: {old!r} -> {new!r}" for k, old, new in refused)
+            raise RunExistsError(f"--resume: the scene differs from the one {self.root} was started with in "
+                                 f"keys that change what is already computed ({listed}); only "
+                                 f"{', '.join(RESUMABLE_KEYS)} may change (or pass --force, or another --out)")
 
     def summary(self) -> dict:
         return json.loads((self.root / "summary.json").read_text())
@@ -75,8 +108,8 @@ class RunDirectory:
         elif self.started and not resume:
             raise RunExistsError(f"{self.root} holds an unfinished run: pass --resume to continue it or "
                                  "--force to restart")
-        elif resume and self.started and not self.same_scene(scene):
-            raise RunExistsError(f"--resume: the scene differs from the one {self.root} was started with")
+        elif resume and self.started:
+            self.check_resumable(scene)
         self.root.mkdir(parents=True, exist_ok=True)
         write_json(self.root / "scene.json", scene_data(scene))
 

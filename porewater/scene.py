@@ -211,6 +211,7 @@ class Output(_Section):
 
 
 Packing = Annotated[LatticePacking | RandomPacking, Field(discriminator="kind")]
+MAX_OVERLAP_RATIO = 0.05  # of the radius, at the full load
 
 
 class Scene(_Section):
@@ -243,6 +244,19 @@ class Scene(_Section):
         if d.mode == "darcy" and d.pore_pressure_measure != "vertical":
             raise ValueError("dissipation.pore_pressure_measure = \"mean\" in darcy mode: the water balance of 1D "
                              "flow needs the vertical water stress (\"vertical\")")
+        # a contact's overlap under the full load, about sigma d^2 / k (Hooke), must stay a small
+        # fraction of the radius: the DEM's contacts are soft, not deep (a run that ignores this
+        # ends in lost atoms and a misleading time-step message)
+        r = self.packing.radius_m
+        sigma = self.load.seating_stress_pa + self.load.stress_increment_pa
+        overlap = sigma * (2 * r) ** 2 / (0.5 * self.contact.ball_normal_stiffness_n_m)
+        if overlap > MAX_OVERLAP_RATIO * r:
+            raise ValueError(
+                f"the contacts would overlap by about {overlap / r:.3g} radii under the full load (sigma d^2 / k = "
+                f"{overlap:.3g} m for load.seating_stress_pa + load.stress_increment_pa = {sigma:.4g} Pa, "
+                f"packing.radius_m = {r:.4g} m, contact.ball_normal_stiffness_n_m = "
+                f"{self.contact.ball_normal_stiffness_n_m:.4g} N/m); at most {MAX_OVERLAP_RATIO} radii: lower the "
+                "load or raise the stiffness")
         mu_c = getattr(self.packing, "compaction_friction", None)
         if mu_c is not None and mu_c > self.contact.friction:
             raise ValueError(f"packing.compaction_friction = {mu_c} is above contact.friction = "

@@ -113,6 +113,8 @@ class OedometerSystem:
         e.fragment("equilibrium_criterion", unbalanced_ratio=s.dem.unbalanced_ratio,
                    servo_tolerance=s.dem.servo_tolerance)
         e.fragment("equilibrium", check_every=s.dem.check_every)
+        if s.output.dump:
+            e.command("compute contacts all contact/local")  # the contact network of the dumps
         if self.springs:
             e.fragment("measures")
             if self.water_active:
@@ -299,9 +301,12 @@ class OedometerSystem:
         axes = 0.5 * (np.asarray(stress_pa)[0::2] + np.asarray(stress_pa)[1::2])
         return float(axes[2] if self.scene.dissipation.pore_pressure_measure == "vertical" else axes.mean())
 
-    def dump(self, path: Path, porosity: float, layer_pressure_pa=None) -> None:
-        """Stage-end dump that OVITO opens as it is: per-particle K_w, pore pressure (u_m of
-        Eq 36 for springs, its layer's p for the field), layer."""
+    def dump(self, path: Path, porosity: float, layer_pressure_pa=None, time_s: float | None = None) -> None:
+        """A stage's dumps, as OVITO opens them: the particles (position, radius, velocity,
+        force, K_w, pore pressure: u_m of Eq 36 for springs, the layer's p for the field, layer)
+        and, beside them, the contact network (NAME.contacts.dump: the pair's atom IDs, the
+        solid normal and the water force). Each frame's cell is the oedometer's walls and its
+        time the consolidation time."""
         if self.springs:
             measure = self.scene.dissipation.pore_pressure_measure
             expression = ("c_water_stress[3]" if measure == "vertical"
@@ -310,5 +315,24 @@ class OedometerSystem:
         else:
             expression = " + ".join(f"(i_layer == {l}) * {float(p)!r}" for l, p in enumerate(layer_pressure_pa, 1))
             self.engine.fragment("dump_field", expression=expression)
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        self.engine.command(f"write_dump all custom {path} id type x y z radius d_kw v_pore_pressure i_layer")
+        path = Path(path)
+        contacts = path.with_name(path.name.replace(".dump", ".contacts.dump"))
+        path.parent.mkdir(parents=True, exist_ok=True)
+        self.engine.fragment("dump_frames", particles=path, contacts=contacts)
+        if self.is_root:
+            walls = self.walls()["position_m"]
+            for frame in (path, contacts):
+                frame_header(frame, walls, time_s)
+
+
+def frame_header(path: Path, walls_m, time_s: float | None) -> None:
+    """A LAMMPS text dump's header made the oedometer's: ITEM: TIME the consolidation time (s),
+    the box bounds the walls (the simulation box is larger, to give the servoed walls room)."""
+    lines = Path(path).read_text().splitlines(keepends=True)
+    at = next(i for i, line in enumerate(lines) if line.startswith("ITEM: BOX BOUNDS"))
+    lines[at + 1:at + 4] = [f"{float(walls_m[2 * a])!r} {float(walls_m[2 * a + 1])!r}\n" for a in range(3)]
+    if time_s is not None:
+        lines[0:0] = ["ITEM: TIME\n", f"{float(time_s)!r}\n"]
+    tmp = Path(path).with_name(Path(path).name + ".tmp")
+    tmp.write_text("".join(lines))
+    tmp.replace(path)

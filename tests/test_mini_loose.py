@@ -134,15 +134,65 @@ def test_layers_within_tolerance_or_flagged(run):
 
 
 def test_dump_opens_in_ovito(run):
+    """Each stage's particles and contact network, read by OVITO's own module: the cell is the
+    walls, the frame's time the consolidation time, and the contacts' forces are those the
+    positions imply (Hooke kn delta; the water spring K_w/2 c with c from the activation state)."""
     from ovito.io import import_file
+    from ovito.modifiers import LoadTrajectoryModifier
+    from scipy.spatial import cKDTree
 
-    dumps = sorted((run["out"] / "dumps").glob("stage_*.dump"))
+    dumps = sorted(p for p in (run["out"] / "dumps").glob("stage_*.dump") if ".contacts." not in p.name)
     assert len(dumps) == len(run["stages"])
-    data = import_file(str(dumps[-1])).compute()
+    pipeline = import_file(str(dumps[-1]))
+    contacts = LoadTrajectoryModifier()
+    contacts.source.load(str(dumps[-1]).replace(".dump", ".contacts.dump"),
+                         columns=["Particle Identifiers.1", "Particle Identifiers.2", "Solid Normal Force", "Water Force"])
+    pipeline.modifiers.append(contacts)
+    data = pipeline.compute()
     assert data.particles.count == 180
-    props = set(data.particles.keys())
-    assert {"Position", "Radius", "d_kw", "v_pore_pressure", "i_layer"} <= props
+    assert {"Position", "Radius", "Velocity", "Force", "d_kw", "v_pore_pressure", "i_layer"} <= set(data.particles.keys())
     assert np.all(np.asarray(data.particles["Radius"]) == pytest.approx(1.5e-3))
+    assert data.attributes["Time"] == pytest.approx(run["scene"].dissipation.times_s[-1])
+    walls = json.loads((run["out"] / "state" / f"stage_{len(dumps):03d}.json").read_text())["record"]
+    cell = np.asarray(data.cell[:])
+    height = cell[2, 2]
+    assert run["calibration"]["height_m"] - height == pytest.approx(walls["settlement_m"], rel=1e-6)  # the walls
+    x = np.asarray(data.particles["Position"])
+    ids = np.asarray(data.particles["Particle Identifier"])
+    pairs = cKDTree(x).query_pairs(3e-3, output_type="ndarray")  # touching or overlapping
+    assert data.particles.bonds.count == len(pairs)
+    kb = run["scene"].contact.ball_normal_stiffness_n_m
+    topo = np.asarray(data.particles.bonds.topology)
+    overlap = 3e-3 - np.linalg.norm(x[topo[:, 0]] - x[topo[:, 1]], axis=1)
+    np.testing.assert_allclose(np.asarray(data.particles.bonds["Solid Normal Force"]), 0.5 * kb * overlap, rtol=1e-6)
+    assert set(ids[topo].ravel()) <= set(ids)
+
+
+def test_a_stage_that_runs_out_of_steps_resumes_with_more(run, tmp_path):
+    """Following the advice of 'no equilibrium within N steps ... raise dem.max_steps' resumes
+    from the last checkpoint: the run ends as the uninterrupted one, exactly."""
+    out = tmp_path / "short"
+    cmd = [sys.executable, str(ROOT / "run.py"), "mini_loose", "--out", str(out)]
+    r = subprocess.run(cmd + ["--set", "dem.max_steps=1000"], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 2 and "raise dem.max_steps" in r.stderr
+    r = subprocess.run(cmd + ["--resume"], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    assert "seat: resumed from its checkpoint" in r.stderr
+    resumed = pd.read_csv(out / "stages.csv")
+    np.testing.assert_array_equal(resumed["settlement_m"], run["stages"]["settlement_m"])
+    r = subprocess.run(cmd + ["--resume", "--set", "dissipation.times_s=[10, 50]"], capture_output=True, text=True,
+                       timeout=60)
+    assert r.returncode == 2 and "dissipation.times_s: [10.0, 40.0" in r.stderr  # each refused key, old -> new
+
+
+def test_results_load_in_a_notebook(run):
+    import porewater
+
+    results = porewater.load_run(run["out"])
+    assert results.stages.equals(run["stages"]) and results.summary == run["summary"]
+    assert results.calibration["m_v_m2_n"] == run["calibration"]["m_v_m2_n"] and len(results.dumps) == 8
+    with pytest.raises(porewater.RunNotFinishedError):
+        porewater.load_run(run["out"] / "state")
 
 
 def test_no_overwrite_without_force(run):

@@ -152,3 +152,15 @@ def test_bad_darcy_input_names_the_key(override, words):
 def test_a_layered_soil_has_no_terzaghi_mode():
     with pytest.raises(SceneError, match="cannot represent"):
         load_scene("mini_predictive", ["dissipation.mode=terzaghi", "fluid.permeability_m_s=[1e-10,1e-10,1e-10,2e-10,2e-10]"])
+
+
+@pytest.mark.parametrize("override", ["load.stress_increment_pa=1e12", "packing.radius_m=1e3",
+                                      "contact.ball_normal_stiffness_n_m=10"])
+def test_loads_that_would_crush_the_contacts_are_refused_before_any_dem(override):
+    """The overlap under the full load, sigma d^2 / k, checked against a few per cent of the
+    radius: 1.1e5 Pa on r = 1.5 mm, k = 7e4 N/m overlaps 0.94 % (the loose scene, accepted)."""
+    with pytest.raises(SceneError) as err:
+        load_scene("loose", [override])
+    for key in ("load.stress_increment_pa", "packing.radius_m", "contact.ball_normal_stiffness_n_m", "radii"):
+        assert key in str(err.value)
+    assert load_scene("loose", ["load.stress_increment_pa=3e5"])  # 2.6 % of the radius: a stiff but sane load
