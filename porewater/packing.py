@@ -19,6 +19,7 @@ from scipy.optimize import brentq
 
 from postproc.report import write_json
 
+from . import sphere_packing
 from .engine import EngineError
 from .records import Packed
 from .scene import Scene
@@ -41,7 +42,8 @@ FILES = ("packed.restart", "packed.system.json", "packed.json")
 
 
 def cache_dir(scene: Scene) -> Path | None:
-    """Where a random packing (before the seat phase) is kept, keyed by everything that shapes it."""
+    """Where a random packing (before the seat phase) is kept, keyed by everything that shapes it;
+    None for a lattice or a data file (built in no time)."""
     if scene.packing.kind != "random":
         return None
     key = json.dumps({"protocol": PROTOCOL, "packing": scene.packing.model_dump(), "contact": scene.contact.model_dump(),
@@ -89,19 +91,49 @@ def build(system: OedometerSystem) -> Packed:
     t0 = time.perf_counter()
     system.phase = "pack"
     walls = system.initial_walls()
-    system.create_box(walls)
     p = system.scene.packing
     friction, trials = None, 0
     if p.kind == "lattice":
+        system.create_box(walls)
         nx, ny, nz = p.lattice
         system.engine.fragment("lattice", diameter_m=system.diameter_m, density_kg_m3=p.density_kg_m3,
                                nx=nx, ny=ny, nz=nz)
         system.define_styles(walls)
+    elif p.kind == "data":
+        x, r, density = p.spheres()
+        _place(system, walls, x, r, density)
+    elif p.generator == "geometric":
+        try:
+            generated = sphere_packing.pack_spheres(system.radii_m, p.base_m, p.porosity_target, p.seed)
+        except sphere_packing.UnreachablePorosity as exc:
+            raise EngineError(f"[pack] packing.porosity_target = {p.porosity_target}: {exc}") from None
+        walls = list(generated.walls)
+        _place(system, walls, generated.positions, generated.radii, p.density_kg_m3)
+        trials = 1
     else:
+        system.create_box(walls)
         friction, trials = _build_random(system, walls)
     w = system.walls()
     return Packed(list(w["position_m"]), list(w["stress_pa"]), system.porosity(w["position_m"]),
                   time.perf_counter() - t0, friction, trials)
+
+
+def _place(system: OedometerSystem, walls, positions, radii, density_kg_m3: float) -> None:
+    """Spheres at given positions between given walls: a normalised data file (atom_style
+    sphere, one type) that LAMMPS reads into the box (rank 0 writes it and LAMMPS reads it there)."""
+    system.create_box(walls)
+    path = system.state_dir / "spheres.data"
+    if system.is_root:
+        system.state_dir.mkdir(parents=True, exist_ok=True)
+        lines = ["porewater spheres", "", f"{len(radii)} atoms", "1 atom types"]
+        lines += [f"{float(walls[2 * a]) - 2 * system.diameter_m!r} {float(walls[2 * a + 1]) + 2 * system.diameter_m!r} "
+                  f"{c}lo {c}hi" for a, c in enumerate("xyz")]
+        lines += ["", "Atoms # sphere", ""]
+        lines += [f"{k} 1 {float(2 * rk)!r} {float(density_kg_m3)!r} {float(xk[0])!r} {float(xk[1])!r} {float(xk[2])!r}"
+                  for k, (xk, rk) in enumerate(zip(positions, radii), start=1)]
+        path.write_text("\n".join(lines) + "\n")
+    system.engine.command(f"read_data {path} add append")
+    system.define_styles(walls)
 
 
 def _build_random(system: OedometerSystem, walls) -> tuple[float, int]:

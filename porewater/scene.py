@@ -10,6 +10,7 @@ from pathlib import Path
 from types import UnionType
 from typing import Annotated, Any, Literal, Union, get_args, get_origin
 
+import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 DECKS = Path(__file__).resolve().parent.parent / "decks"
@@ -42,6 +43,13 @@ class LatticePacking(_Section):
     def n_particles(self) -> int:
         return self.lattice[0] * self.lattice[1] * self.lattice[2]
 
+    def radii(self) -> np.ndarray:
+        return np.full(self.n_particles, self.radius_m)
+
+    @property
+    def mean_radius_m(self) -> float:
+        return self.radius_m
+
     @property
     def rows(self) -> int:
         return self.lattice[2]
@@ -50,48 +58,164 @@ class LatticePacking(_Section):
 NOMINAL_POROSITY = 0.42  # a compacted packing of equal spheres: geometry checks only
 
 
+class RadiusDistribution(_Section):
+    """Polydisperse spheres: radii uniform between two values, or a list of radii with their
+    number or mass fractions; drawn with the packing's seed."""
+    kind: Literal["uniform", "discrete"] = key(description="uniform between min_m and max_m, or discrete radii_m")
+    min_m: float | None = key(None, "uniform: smallest radius", unit="m", gt=0)
+    max_m: float | None = key(None, "uniform: largest radius", unit="m", gt=0)
+    radii_m: list[Annotated[float, Field(gt=0)]] | None = key(None, "discrete: the radii", unit="m")
+    fractions: list[Annotated[float, Field(gt=0)]] | None = key(None, "discrete: their fractions (normalised)")
+    by: Literal["number", "mass"] = key("number", "discrete: fractions by number of spheres or by mass")
+
+    @model_validator(mode="after")
+    def _complete(self):
+        if self.kind == "uniform":
+            if self.min_m is None or self.max_m is None or not self.min_m < self.max_m:
+                raise ValueError("a uniform radius_distribution needs min_m < max_m")
+        elif self.radii_m is None or self.fractions is None or len(self.radii_m) != len(self.fractions):
+            raise ValueError("a discrete radius_distribution needs radii_m and as many fractions")
+        return self
+
+    def draw(self, n: int, seed: int) -> np.ndarray:
+        """n radii (m), the same for the same seed."""
+        rng = np.random.default_rng(seed)
+        if self.kind == "uniform":
+            return rng.uniform(self.min_m, self.max_m, n)
+        radii, w = np.asarray(self.radii_m), np.asarray(self.fractions, float)
+        if self.by == "mass":
+            w = w / radii**3  # a sphere's mass grows with r^3: the number fraction is the mass fraction over it
+        counts = np.floor(n * w / w.sum()).astype(int)
+        counts[np.argmax(w)] += n - counts.sum()  # the rounding's remainder to the commonest size
+        return rng.permutation(np.repeat(radii, counts))
+
+    @property
+    def mean_m(self) -> float:
+        if self.kind == "uniform":
+            return 0.5 * (self.min_m + self.max_m)
+        w = np.asarray(self.fractions, float) / (np.asarray(self.radii_m) ** 3 if self.by == "mass" else 1.0)
+        return float(np.sum(w * np.asarray(self.radii_m)) / w.sum())
+
+
 class RandomPacking(_Section):
-    """Irregular packing (Table 3): random insertion, 1D compaction by the top wall with a
-    reduced friction, and seating with the scene's friction; cached by its parameters
-    (runs/.packings or $POREWATER_CACHE). Give one of porosity_target (the compaction
-    friction that meets it +/- porosity_tolerance is searched) or compaction_friction (one
-    compaction: the same protocol, hence the same core density, at any sample size)."""
-    kind: Literal["random"] = key(description="packing kind: random insertion and 1D compaction (Table 3)")
+    """Irregular packing (Table 3), cached by its parameters (runs/.packings or
+    $POREWATER_CACHE). generator "geometric" (default): random centres in the box the porosity
+    target sets, their overlaps minimised (porewater.sphere_packing), then seated; a target
+    denser than the box can hold is refused at once with the range it can reach. generator
+    "compaction": random insertion, 1D compaction by the top wall with a reduced friction, and
+    re-seating with the scene's friction; give porosity_target (the friction is searched) or
+    compaction_friction."""
+    kind: Literal["random"] = key(description="packing kind: a random packing (Table 3)")
+    generator: Literal["geometric", "compaction"] = key(
+        "geometric", "geometric: overlap minimisation at the target porosity (seconds); compaction: insertion and "
+        "1D compaction at a reduced friction (the earlier protocol, minutes)")
     n_particles: int = key(description="number of spheres (Table 3: 3879)", ge=8)
     porosity_target: float | None = key(
-        None, "porosity after seating (Eqs 45-52) that the compaction friction is searched for", ge=0.30, le=0.55)
-    porosity_tolerance: float = key(0.002, "accepted |porosity - porosity_target|", gt=0.0, le=0.02)
+        None, "porosity (Eqs 45-52) of the packing: the geometric generator's box, or the compaction's target",
+        ge=0.30, le=0.55)
+    porosity_tolerance: float = key(0.002, "compaction: accepted |porosity - porosity_target|", gt=0.0, le=0.02)
     compaction_friction: float | None = key(
-        None, "contact friction during the 1D compaction, instead of a porosity target (at most "
+        None, "compaction: the contact friction during the 1D compaction, instead of a porosity target (at most "
         "contact.friction)", ge=0.01, le=1.0)
-    seed: int = key(1, "random seed of the insertion", ge=1)
+    seed: int = key(1, "random seed of the positions (and of the radii, for a distribution)", ge=1)
     base_m: tuple[Annotated[float, Field(gt=0)], Annotated[float, Field(gt=0)]] = key(
         description="oedometer length and width (Table 3: 75 x 75 mm)", unit="m")
-    radius_m: float = key(description="sphere radius (Table 3)", unit="m", gt=0)
+    radius_m: float | None = key(None, "sphere radius (Table 3), or give radius_distribution", unit="m", gt=0)
+    radius_distribution: RadiusDistribution | None = key(None, "polydisperse radii instead of radius_m")
     density_kg_m3: float = key(description="grain density (Table 3)", unit="kg/m3", gt=0)
-    insertion_porosity: float = key(0.8, "porosity of the box the spheres are first inserted into (raise it "
-                                    "when not all spheres fit)", gt=0.55, lt=0.95)
+    insertion_porosity: float = key(0.8, "compaction: porosity of the box the spheres are first inserted into "
+                                    "(raise it when not all spheres fit)", gt=0.55, lt=0.95)
+
+    def radii(self) -> np.ndarray:
+        """Every sphere's radius (m)."""
+        if self.radius_distribution is None:
+            return np.full(self.n_particles, self.radius_m)
+        return self.radius_distribution.draw(self.n_particles, self.seed)
+
+    @property
+    def mean_radius_m(self) -> float:
+        return self.radius_m if self.radius_distribution is None else self.radius_distribution.mean_m
 
     @property
     def height_estimate_m(self) -> float:
-        solids = self.n_particles * 4.0 / 3.0 * 3.141592653589793 * self.radius_m**3
+        solids = float(np.sum(4.0 / 3.0 * np.pi * self.radii() ** 3))
         porosity = NOMINAL_POROSITY if self.porosity_target is None else self.porosity_target
         return solids / (1.0 - porosity) / (self.base_m[0] * self.base_m[1])
 
     @property
     def rows(self) -> int:
-        """Particle diameters that fit in the sample height."""
-        return int(self.height_estimate_m / (2 * self.radius_m))
+        """Mean particle diameters that fit in the sample height."""
+        return int(self.height_estimate_m / (2 * self.mean_radius_m))
 
     @model_validator(mode="after")
     def _fits(self):
-        if (self.porosity_target is None) == (self.compaction_friction is None):
-            raise ValueError("give exactly one of porosity_target and compaction_friction")
-        if min(self.base_m) < 4 * self.radius_m:
+        if (self.radius_m is None) == (self.radius_distribution is None):
+            raise ValueError("give exactly one of radius_m and radius_distribution")
+        if self.generator == "geometric":
+            if self.porosity_target is None or self.compaction_friction is not None:
+                raise ValueError("the geometric generator needs porosity_target and no compaction_friction")
+        else:
+            if (self.porosity_target is None) == (self.compaction_friction is None):
+                raise ValueError("give exactly one of porosity_target and compaction_friction")
+            if self.radius_distribution is not None:
+                raise ValueError("radius_distribution needs generator = \"geometric\" (the compaction inserts "
+                                 "equal spheres)")
+        r = self.mean_radius_m
+        if min(self.base_m) < 4 * r:
             raise ValueError(f"base_m {self.base_m} is narrower than two particle diameters")
-        if self.height_estimate_m < 4 * self.radius_m:
+        if self.height_estimate_m < 4 * r:
             raise ValueError(f"{self.n_particles} particles make a sample "
                              f"{self.height_estimate_m * 1e3:.2f} mm high, under two diameters")
+        return self
+
+
+class DataPacking(_Section):
+    """A packing of one's own: a LAMMPS data file (atom_style sphere, Atoms section `id type
+    diameter density x y z`, from YADE, LIGGGHTS or LAMMPS: docs/packings.md), the walls placed
+    around it (its spheres' bounding box, or walls_m), then seated as any other packing."""
+    kind: Literal["data"] = key(description="packing kind: spheres from a LAMMPS data file")
+    data_file: Path = key(description="the data file; a relative path is from the scene file's folder")
+    walls_m: tuple[float, float, float, float, float, float] | None = key(
+        None, "walls xlo xhi ylo yhi zlo zhi; default the spheres' bounding box", unit="m")
+
+    def spheres(self):
+        """(positions (N x 3, m), radii (N, m), density (kg/m3)), read once and checked."""
+        from .data_file import read_spheres
+
+        return read_spheres(self.data_file)
+
+    def radii(self) -> np.ndarray:
+        return self.spheres()[1]
+
+    @property
+    def n_particles(self) -> int:
+        return len(self.radii())
+
+    @property
+    def density_kg_m3(self) -> float:
+        return self.spheres()[2]
+
+    @property
+    def mean_radius_m(self) -> float:
+        return float(np.mean(self.radii()))
+
+    def walls(self) -> list[float]:
+        if self.walls_m is not None:
+            return list(self.walls_m)
+        x, r, _ = self.spheres()
+        return [float(v) for a in range(3) for v in (np.min(x[:, a] - r), np.max(x[:, a] + r))]
+
+    @property
+    def rows(self) -> int:
+        w = self.walls()
+        return int((w[5] - w[4]) / (2 * self.mean_radius_m))
+
+    @model_validator(mode="after")
+    def _fits(self):
+        from .data_file import check_fit
+
+        x, r, _ = self.spheres()
+        check_fit(x, r, self.walls(), MAX_OVERLAP_RATIO)
         return self
 
 
@@ -210,7 +334,7 @@ class Output(_Section):
     dump: bool = key(True, "write a LAMMPS dump of every particle at the end of each stage (OVITO opens it)")
 
 
-Packing = Annotated[LatticePacking | RandomPacking, Field(discriminator="kind")]
+Packing = Annotated[LatticePacking | RandomPacking | DataPacking, Field(discriminator="kind")]
 MAX_OVERLAP_RATIO = 0.05  # of the radius, at the full load
 
 
@@ -247,14 +371,14 @@ class Scene(_Section):
         # a contact's overlap under the full load, about sigma d^2 / k (Hooke), must stay a small
         # fraction of the radius: the DEM's contacts are soft, not deep (a run that ignores this
         # ends in lost atoms and a misleading time-step message)
-        r = self.packing.radius_m
+        r = float(np.min(self.packing.radii()))
         sigma = self.load.seating_stress_pa + self.load.stress_increment_pa
         overlap = sigma * (2 * r) ** 2 / (0.5 * self.contact.ball_normal_stiffness_n_m)
         if overlap > MAX_OVERLAP_RATIO * r:
             raise ValueError(
                 f"the contacts would overlap by about {overlap / r:.3g} radii under the full load (sigma d^2 / k = "
                 f"{overlap:.3g} m for load.seating_stress_pa + load.stress_increment_pa = {sigma:.4g} Pa, "
-                f"packing.radius_m = {r:.4g} m, contact.ball_normal_stiffness_n_m = "
+                f"packing.radius_m (the smallest) = {r:.4g} m, contact.ball_normal_stiffness_n_m = "
                 f"{self.contact.ball_normal_stiffness_n_m:.4g} N/m); at most {MAX_OVERLAP_RATIO} radii: lower the "
                 "load or raise the stiffness")
         mu_c = getattr(self.packing, "compaction_friction", None)
@@ -281,12 +405,13 @@ def scene_keys() -> list[dict]:
     def walk(model: type[BaseModel], prefix: str, applies: str = "") -> None:
         for name, field in model.model_fields.items():
             if model is Scene and name == "packing":
-                for kind in (LatticePacking, RandomPacking):
+                for kind in (LatticePacking, RandomPacking, DataPacking):
                     walk(kind, "packing.", get_args(kind.model_fields["kind"].annotation)[0])
                 continue
             sub = field.annotation
-            if isinstance(sub, type) and issubclass(sub, BaseModel):
-                walk(sub, f"{prefix}{name}.")
+            models = [a for a in (get_args(sub) or (sub,)) if isinstance(a, type) and issubclass(a, BaseModel)]
+            if models:  # a section, or an optional one
+                walk(models[0], f"{prefix}{name}.", applies)
                 continue
             extra = field.json_schema_extra or {}
             rows.append({"key": prefix + name, "packing": applies,
@@ -360,7 +485,7 @@ def _format_errors(path: Path, error: ValidationError) -> str:
     problems: dict[str, list[str]] = {}
     for item in error.errors():
         loc = [p for p in item["loc"] if isinstance(p, int) or re.fullmatch(r"[A-Za-z_]\w*", str(p))]
-        if loc[:1] == ["packing"] and loc[1:2] in (["lattice"], ["random"]):
+        if loc[:1] == ["packing"] and loc[1:2] in (["lattice"], ["random"], ["data"]):
             del loc[1]  # the packing kind it tried
         name = ".".join(str(p) for p in loc) or "(scene)"
         if item["type"] == "extra_forbidden":
@@ -387,6 +512,9 @@ def load_scene(scene: str | Path, overrides: list[str] = ()) -> Scene:
     data.setdefault("name", path.stem)
     for text in overrides:
         _set_key(data, *parse_override(text))
+    packing = data.get("packing")
+    if isinstance(packing, dict) and isinstance(packing.get("data_file"), str):
+        packing["data_file"] = str((path.parent / packing["data_file"]).resolve())
     try:
         return Scene.model_validate(data)
     except ValidationError as exc:

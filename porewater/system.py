@@ -41,10 +41,11 @@ class OedometerSystem:
         self.is_root = self.engine.rank == 0
         p = scene.packing
         self.stiffness = ContactStiffness.of_scene(scene)
-        self.radius_m = p.radius_m
-        self.diameter_m = 2 * p.radius_m
-        self.particle_volume_m3 = 4.0 / 3.0 * math.pi * p.radius_m**3
-        self.particle_mass_kg = p.density_kg_m3 * self.particle_volume_m3
+        self.radii_m = p.radii()
+        self.radius_m = p.mean_radius_m  # the length scale of skins and speeds
+        self.diameter_m = 2 * float(self.radii_m.max())  # the largest sphere's, for box margins
+        # the lightest sphere sets the time step (Hooke: the same stiffness on every contact)
+        self.particle_mass_kg = p.density_kg_m3 * 4.0 / 3.0 * math.pi * float(self.radii_m.min()) ** 3
         self.water_active = False
         self.k_w_max = 0.0
         self.dt = None
@@ -72,8 +73,10 @@ class OedometerSystem:
         if p.kind == "lattice":
             nx, ny, nz = p.lattice
             return [0.0, nx * d, 0.0, ny * d, 0.0, nz * d]
-        solids = p.n_particles * self.particle_volume_m3
-        height = solids / (1.0 - p.insertion_porosity) / (p.base_m[0] * p.base_m[1])
+        if p.kind == "data":
+            return p.walls()
+        porosity = p.insertion_porosity if p.generator == "compaction" else p.porosity_target
+        height = self.grain_volume() / (1.0 - porosity) / (p.base_m[0] * p.base_m[1])
         return [0.0, p.base_m[0], 0.0, p.base_m[1], 0.0, height]
 
     def create_box(self, walls) -> None:
@@ -274,7 +277,8 @@ class OedometerSystem:
         return porosity_mod.porosity(x, r, walls_m)
 
     def grain_volume(self) -> float:
-        return self.scene.n_particles * self.particle_volume_m3
+        """The spheres' volume (m3): incompressible grains."""
+        return float(np.sum(4.0 / 3.0 * math.pi * self.radii_m**3))
 
     def _in_measure(self, sums: np.ndarray, measure: str | None = None) -> np.ndarray:
         """Eq 36 sums in a measure (the scene's by default): zz (vertical) or a third of the
@@ -284,17 +288,16 @@ class OedometerSystem:
         return sums[..., :3].sum(axis=-1) / 3.0
 
     def layer_pore_pressure(self, porosity: float, measure: str | None = None) -> np.ndarray:
-        """Layer means of the springs' u_m = (1 - n) / V_m * sum (Eq 36), Pa."""
+        """Layer means of the springs' u_m = (1 - n) / V_m * sum (Eq 36, V_m each particle's own), Pa."""
         sums = self.engine.compute_array("layer_sums")
         counts = sums[:, 3]
         if np.any(counts == 0):
             raise EngineError(f"[{self.engine.phase}] a layer holds no particle: {counts}")
-        return (1.0 - porosity) / self.particle_volume_m3 * self._in_measure(sums, measure) / counts
+        return (1.0 - porosity) * self._in_measure(sums, measure) / counts
 
     def sample_pore_pressure(self, porosity: float) -> float:
         sums = np.array(self.engine.lmp.numpy.extract_compute("sample_sums", 0, 1), copy=True)
-        return float((1.0 - porosity) / self.particle_volume_m3 * self._in_measure(sums)
-                     / self.scene.n_particles)
+        return float((1.0 - porosity) * self._in_measure(sums) / self.scene.n_particles)
 
     def stress_in_measure(self, stress_pa) -> float:
         """Total stress from the walls in the scene's measure (axis means of wall pairs)."""
