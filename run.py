@@ -17,6 +17,8 @@ from porewater.scene import SceneError, load_scene, scene_keys, scene_names
 
 SUBCOMMANDS = {
     "sweep": "error against run time over a scene's accuracy knobs and resolution (sweep.csv, pareto.png)",
+    "diagnose": "a finished run's settlement against the one its own vertical water stress predicts with the dry "
+                "m_v, and the net water force per particle (diagnose.csv, diagnose.json)",
     "keys": "every scene key with its type, default, unit and description",
 }
 
@@ -83,10 +85,31 @@ def keys(argv) -> int:
     return 0
 
 
+def diagnose(argv) -> int:
+    from porewater.diagnose import NotAFinishedRun, diagnose as run_diagnosis, force_lines, write
+
+    parser = argparse.ArgumentParser(prog="run.py diagnose", description=SUBCOMMANDS["diagnose"])
+    parser.add_argument("run", type=Path, help="a finished run's output directory")
+    parser.add_argument("--out", type=Path, help="where diagnose.csv and diagnose.json go (default RUN/diagnose)")
+    args = parser.parse_args(argv)
+    try:
+        table, info = run_diagnosis(args.run)
+    except (NotAFinishedRun, EngineError, ValueError) as exc:  # ValueError: an unreadable scene.json
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    if _root_rank():
+        write(args.out or args.run / "diagnose", table, info)
+        print(table.to_string(index=False))
+        print("\n".join(force_lines(info)))
+    return 0
+
+
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if argv and argv[0] == "sweep":
         return sweep(argv[1:])
+    if argv and argv[0] == "diagnose":
+        return diagnose(argv[1:])
     if argv and argv[0] == "keys":
         return keys(argv[1:])
     parser = argparse.ArgumentParser(
