@@ -49,7 +49,10 @@ def _read(path: str, _mtime: int) -> tuple[np.ndarray, np.ndarray, float]:
         if len(words) not in (7, 10):
             raise DataFileError(f"packing.data_file {path}: an Atoms line has {len(words)} values, not id type "
                                 f"diameter density x y z: {line.strip()!r}")
-        rows.append([float(w) for w in words[:7]])
+        try:
+            rows.append([float(w) for w in words[:7]])
+        except ValueError:
+            raise DataFileError(f"packing.data_file {path}: not a number in the Atoms line {line.strip()!r}") from None
     data = np.array(rows, dtype=float)
     if len(data) == 0 or ("atoms" in header and header["atoms"] != len(data)):
         raise DataFileError(f"packing.data_file {path}: {len(data)} Atoms lines for {header.get('atoms')} atoms")

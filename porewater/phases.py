@@ -282,6 +282,16 @@ def dissipate_stage(system: OedometerSystem, index: int, time_s: float, undraine
 # --- beyond the paper: the pressure field and Darcy flow (docs/method.md s.7-8) -------------
 
 FD_PRESSURE = 0.05  # finite-difference step of the field, as a fraction of the increment
+FIELD_SUCTION, FIELD_SEATING_KEPT = 0.25, 0.5  # the field's trials: see field_bounds
+
+
+def field_bounds(scene) -> tuple[float, float]:
+    """Where the field's trial pressures may go: from a quarter of the increment of suction up to
+    the increment plus half the seating stress. Above, the skeleton would keep less than half
+    its seated effective stress (p near the total stress lifts the top wall and floats the
+    grains); consolidation never asks for either end."""
+    ld = scene.load
+    return -FIELD_SUCTION * ld.stress_increment_pa, ld.stress_increment_pa + FIELD_SEATING_KEPT * ld.seating_stress_pa
 FD_BETA = 0.05  # of the springs' beta (Eq 35: u ~ beta u0, so the response is near linear in beta)
 
 
@@ -322,7 +332,8 @@ def undrained_field(system: OedometerSystem, seated: Seated, calibration: Calibr
 
     sol_history: list = []
     scale = calibration.m_v_m2_n * v0 * d_sigma
-    sol = balance.solve(evaluate, step, model, scale, s.dissipation.balance_tolerance, s.undrained.max_iterations)
+    sol = balance.solve(evaluate, step, model, scale, s.dissipation.balance_tolerance, s.undrained.max_iterations,
+                        field_bounds(s))
     # a residual left (stop = "stalled": the equilibria's own scatter) is carried into stage 1
     w = system.walls()
     height = w["position_m"][5] - w["position_m"][4]
@@ -424,7 +435,7 @@ def darcy_stage(system: OedometerSystem, index: int, time_s: float, und: Undrain
         delta = FD_PRESSURE * s.load.stress_increment_pa if field else FD_BETA
         model = balance.measure_response(evaluate, x_old, u_old, delta, field)
     scale = calibration.m_v_m2_n * v_old * und.u_initial_pa
-    bounds = (-np.inf, np.inf) if field else (0.0, 1.0)
+    bounds = field_bounds(s) if field else (0.0, 1.0)
     sol = balance.solve(evaluate, step, model, scale, d.balance_tolerance, d.max_iterations, bounds)
     w = system.walls()
     boundaries = system.layer_boundaries()
