@@ -35,6 +35,7 @@ COMPACTION_CRITERION = (1e-3, 2e-3)  # unbalanced ratio, servo tolerance: jammed
 # knobs (the seat phase then equilibrates it to the scene's own criterion)
 SEAT_CRITERION = (1e-4, 2e-4)
 DAMPING = 0.7  # the default local damping, for the same reason
+COMPACTION_CONTACTS = "contacts"  # see compact_and_seat
 # measured on 600 spheres: 0.052 kept its skeleton, 0.08 began to slide, 0.112 collapsed
 # (docs/validation.md)
 LOOSE_COMPACTION_FRICTION = 0.06
@@ -166,7 +167,9 @@ def compact_and_seat(system: OedometerSystem, mu_c: float) -> float:
     porosity (Eqs 45-52); the system holds the packing."""
     e, s, r = system.engine, system.scene, system.radius_m
     system.restore("inserted")
-    system.set_contacts(mu_c)
+    # the protocol's contacts: the overlay, so that the re-seating at the scene's friction starts
+    # without the tangential springs of the compaction's friction (as the validated packings did)
+    system.set_contacts(mu_c, COMPACTION_CONTACTS)
     e.command(f"fix damping all damping/cundall {DAMPING} {DAMPING}")  # restores reset it
     if s.load.gravity_m_s2 > 0:
         e.command("variable gravity_m_s2 equal 0.0")  # no sedimentation while compacting
@@ -176,7 +179,7 @@ def compact_and_seat(system: OedometerSystem, mu_c: float) -> float:
     system.equilibrate(f"pack: compaction with friction {mu_c:.4f}")
     system.set_equilibrium_criterion(*SEAT_CRITERION)
     system.walls_command(f"vmax {1e-3 * r / system.dt:.6g}", f"servo all {seat}", "fixed zlo")
-    system.set_contacts(s.contact.friction)
+    system.set_contacts(s.contact.friction, COMPACTION_CONTACTS)
     if s.load.gravity_m_s2 > 0:
         e.command(f"variable gravity_m_s2 equal {s.load.gravity_m_s2}")
     system.equilibrate(f"pack: re-seating after friction {mu_c:.4f}")

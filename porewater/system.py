@@ -91,14 +91,15 @@ class OedometerSystem:
         """The pore water as contact springs (the paper); else as the layers' pressure field."""
         return self.scene.water.model == "springs"
 
-    def set_contacts(self, friction: float) -> None:
-        """The solid contact (GRANULAR's gran/hooke/history law) and the water element, with
-        their contact history kept when the style is given again (a new friction)."""
+    def set_contacts(self, friction: float, fragment: str = "contacts_fused") -> None:
+        """The solid contact (GRANULAR's gran/hooke/history law) and the water element: by
+        default in one pass over the contacts (the field leaves K_w at zero), their contact
+        history kept when the style is given again (a new friction); "contacts" is the overlay of
+        gran/hooke/history and pair water, whose history restarts when the style is given again."""
         k = self.stiffness
-        common = dict(kn_contact=k.ball_ball_n_m, kt_contact=k.tangential_n_m, friction=friction,
-                      skin_m=self.scene.dem.neighbor_skin_fraction * self.radius_m)
-        # one pass over the contacts for solid and water (the field leaves K_w at zero)
-        self.engine.fragment("contacts_fused", water_state="active" if self.water_active else "", **common)
+        self.engine.fragment(fragment, water_state="active" if self.water_active else "", kn_contact=k.ball_ball_n_m,
+                             kt_contact=k.tangential_n_m, friction=friction,
+                             skin_m=self.scene.dem.neighbor_skin_fraction * self.radius_m)
 
     def define_styles(self, walls, friction: float | None = None) -> None:
         """Everything after atoms and box: the same on a fresh build and on a restore."""

@@ -24,8 +24,9 @@ ids = e.atoms("id")
 e.atoms("x")[:] = moved[ids - 1]
 e.atoms("d_kw")[:] = kw_all[ids - 1]  # each rank writes its own atoms
 e.atoms("i_layer")[:] = np.where(e.atoms("x")[:, 2] > 0.0, 1, 2)
+e.command("uncompute water_stress")
+e.fragment("measures")  # the tool's own: each particle's Eq 36 sum over its volume
 e.fragment("layers")
-e.command("compute sample_sums all reduce sum c_water_stress[1] c_water_stress[2] c_water_stress[3]")
 e.command("run 0")
 local_atoms = e.lmp.extract_global("nlocal")
 ghost_atoms = e.lmp.extract_global("nghost")
@@ -40,7 +41,8 @@ ref_force, ref_stress = water_forces_and_stress(moved, x0, np.full(len(x0), RADI
                                                 K_BALL, K_WALL)
 if e.rank == 0:
     layer_of = np.where(moved[:, 2] > 0.0, 1, 2)
-    ref_layers = [ref_stress[layer_of == l, :3].sum(axis=0).tolist() for l in (1, 2)]
+    volume = 4.0 / 3.0 * np.pi * RADIUS**3
+    ref_layers = [(ref_stress[layer_of == l, :3].sum(axis=0) / volume).tolist() for l in (1, 2)]
     Path(sys.argv[1]).write_text(json.dumps({
         "ranks": e.nprocs, "nlocal_rank0": local_atoms, "nghost_rank0": ghost_atoms, "forces": forces.tolist(), "water_forces": (forces - solid).tolist(),
         "ref_water_forces": ref_force.tolist(), "layer_sums": layer_sums.tolist(), "ref_layers": ref_layers}))
