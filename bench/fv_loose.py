@@ -1,7 +1,7 @@
 """The finite-volume reference (postproc/finite_volume.py) on the loose lattice against
 Terzaghi: settlement error per stage in % of s_f (Eqs 41, 42, 44), for the consistent chain
 storage the pressure model's DEM follows and for the lumped one (the spring chain's row
-compressibilities, METHOD.md section 6), theta = 0.5 and 1.
+compressibilities, docs/method.md section 8), theta = 0.5 and 1.
 
     .venv/bin/python -m bench.fv_loose          (from the repository root)
 """
@@ -15,7 +15,7 @@ from postproc.chain import Chain, row_layers
 
 # Table 1 / Table 2, decks/loose.toml
 K_BALL, K_WALL, RADIUS, ROWS, COLUMNS = 1.4e5, 7.0e5, 1.5e-3, 5, 25 * 25
-K_BB, K_BW = K_BALL / 2, K_BALL * K_WALL / (K_BALL + K_WALL)  # contact stiffnesses (METHOD.md s.1)
+K_BB, K_BW = K_BALL / 2, K_BALL * K_WALL / (K_BALL + K_WALL)  # contact stiffnesses (docs/method.md s.1)
 AREA, HEIGHT = 0.075**2, 0.015
 PERMEABILITY, GAMMA_W, C_W, POROSITY = 1e-10, 9810.0, 4.6e-10, 1 - np.pi / 6
 TIMES_S = np.array([10, 30, 70, 120, 200, 300, 450, 650, 900, 1300, 1800, 2400, 3000.0])

@@ -1,7 +1,7 @@
 /* activate_water: records the reference state the water compression is measured
-   from (METHOD.md section 1): x0 = x for every atom, and the oedometer wall positions.
+   from (docs/method.md section 1): x0 = x for every atom, and the oedometer wall positions.
    Run it at the seated state, before K_w or a layer pressure is set. The bands of a fix
-   water/pressure follow from these at the next run's setup (METHOD.md section 6). */
+   water/pressure follow from these at the next run's setup (docs/method.md section 7). */
 #ifdef COMMAND_CLASS
 #else
 

@@ -183,7 +183,7 @@ void FixOedometer::post_force(int /*vflag*/)
   servo_walls();
 }
 
-// One ball-wall contact: solid overlap delta, water stiffness K_w,c (METHOD.md s.1) and the
+// One ball-wall contact: solid overlap delta, water stiffness K_w,c (docs/method.md s.1) and the
 // compression since activation c; false when the sphere does not reach the wall.
 bool FixOedometer::wall_contact(int i, int w, const double *walls, double &gap, double &delta, double &kwc,
                                 double &c) const

@@ -94,7 +94,7 @@ bool FixWaterPressure::in_band(int i, int k) const
   return fabs(water.x0[i][2] - plane[k]) <= atom->radius[i];
 }
 
-// The bands from x0 and the activation walls (METHOD.md s.6): the same at every setup.
+// The bands from x0 and the activation walls (docs/method.md s.7): the same at every setup.
 void FixWaterPressure::set_bands()
 {
   banded = walls->is_activated();

@@ -1,4 +1,4 @@
-/* fix water/pressure: the pore-pressure field of water.model = "pressure" (METHOD.md s.6).
+/* fix water/pressure: the pore-pressure field of water.model = "pressure" (docs/method.md s.7).
    One pore pressure p_L per horizontal layer L (1 on top), N layers of equal thickness
    between the walls' activation positions (recorded by activate_water).
 

@@ -4,7 +4,7 @@
      pair_coeff * * water
    `pair_style ... water active` declares the reference x0 already recorded (a resumed run).
    K_w,c is Eq 18's series combination of the per-atom d_kw; c is the compression
-   since activation, min(delta, |x0_i - x0_j| - |x_i - x_j|) (METHOD.md section 1). */
+   since activation, min(delta, |x0_i - x0_j| - |x_i - x_j|) (docs/method.md section 1). */
 #ifdef PAIR_CLASS
 #else
 

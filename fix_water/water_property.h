@@ -31,7 +31,7 @@ inline double water_series(double kw_a, double kw_b)
   return (kw_a > 0.0 && kw_b > 0.0) ? kw_a * kw_b / (kw_a + kw_b) : 0.0;
 }
 
-// The water force of one overlapping ball-ball pair (Eqs 17-20, METHOD.md s.1): r the
+// The water force of one overlapping ball-ball pair (Eqs 17-20, docs/method.md s.1): r the
 // distance, delta = radsum - r > 0 the overlap, both sides wet (kwi, kwj > 0). Repulsive
 // when positive: c < 0 is suction.
 inline double water_force(double r, double delta, double radsum, const double *x0i, const double *x0j,

@@ -1,4 +1,4 @@
-"""Layer water stiffness solver of the dissipation phase (METHOD.md section 3, phase 5).
+"""Layer water stiffness solver of the dissipation phase (docs/method.md section 3, phase 5).
 
 Unknowns: beta per layer in (0, 1] (Eq 35 maps beta to K_w); each evaluation is one DEM
 equilibration returning the layers' u/u0. Stops when every layer meets Eq 38's relative
@@ -70,7 +70,7 @@ def solve_broyden(evaluate: Callable[[np.ndarray], np.ndarray], alpha, beta_star
     over). The residual is log(u/u0 + floor) - log(alpha + floor): relative where alpha is
     large, absolute below the floor, and far more linear in log(beta) than u in beta.
 
-    Targets can be out of reach (one particle row per layer, early times: METHOD.md s.3).
+    Targets can be out of reach (one particle row per layer, early times: docs/method.md s.3).
     When the residual stalls, the solve switches once to the plain |u/u0 - alpha| residual,
     on a Jacobian measured anew, and polishes: that fit keeps the mean pore pressure, so the
     settlement, closest to Terzaghi; a second stall ends the stage (best_attainable)."""

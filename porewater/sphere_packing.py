@@ -18,7 +18,7 @@ factor `plateau_ratio` over two windows of `plateau_window` iterations) and rais
 UnreachablePorosity, with the densest porosity measured by loosening the jammed packing (radii
 shrunk in the same box) until its overlaps vanish; a fresh packing at that porosity may still
 jam (it is the decompressed state's jamming point, 0.003-0.009 denser than a fresh quench's on
-the README's bases). For equal spheres a target well below the box's jamming porosity (the wall
+the bases of docs/validation.md). For equal spheres a target well below the box's jamming porosity (the wall
 layers make it looser than the bulk's 0.36) is refused before minimising, from
 `densest_porosity_estimate`.
 

@@ -44,9 +44,9 @@ def _resolution(scene: Scene, factor: int) -> list[str]:
 def same_compaction(scene: Scene, compaction_friction: float | None) -> Scene:
     """A random packing's resolution point compacts with the default's friction instead of
     aiming at its porosity: at the same porosity a taller column needs a looser core (its
-    end layers weigh less), and such a core collapses under the water (README)."""
-    if scene.packing.kind != "random" or compaction_friction is None:
-        return scene
+    end layers weigh less), and such a core collapses under the water (docs/validation.md)."""
+    if scene.packing.kind != "random" or scene.packing.generator != "compaction" or compaction_friction is None:
+        return scene  # a lattice; a geometric packing keeps its target (its core follows the box's jamming)
     data = scene.model_dump()
     data["packing"].update(porosity_target=None, compaction_friction=compaction_friction)
     return Scene(**data)
@@ -93,12 +93,13 @@ def _share_packing(base: Scene, scene: Scene) -> None:
         shutil.rmtree(tmp, ignore_errors=True)
 
 
-def pareto(frame: pd.DataFrame) -> pd.Series:
-    """True where no other point is both faster and more accurate (settlement RMS)."""
+def pareto(frame: pd.DataFrame, cost: str = "dem_steps") -> pd.Series:
+    """True where no other point is both cheaper (DEM steps: wall times scatter by 20 % on these
+    machines, steps do not) and at least as accurate (settlement RMS), one of them strictly."""
     on = []
     for _, p in frame.iterrows():
-        dominated = ((frame["wall_s"] <= p["wall_s"]) & (frame["settlement_rms_error"] <= p["settlement_rms_error"])
-                     & ((frame["wall_s"] < p["wall_s"]) | (frame["settlement_rms_error"] < p["settlement_rms_error"])))
+        dominated = ((frame[cost] <= p[cost]) & (frame["settlement_rms_error"] <= p["settlement_rms_error"])
+                     & ((frame[cost] < p[cost]) | (frame["settlement_rms_error"] < p["settlement_rms_error"])))
         on.append(not dominated.any())
     return pd.Series(on, index=frame.index, dtype=bool)
 
@@ -154,23 +155,28 @@ def run_sweep(scene_name: str, out: Path, overrides: list[str], grid: dict | Non
 
 
 def _plot(frame: pd.DataFrame, path: Path, scene_name: str) -> None:
+    """Error against DEM steps (the front), and against wall time beside it (its scatter shown,
+    not drawn as a trade-off); the error axis starts at zero."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6.5, 4.5), constrained_layout=True)
-    front = frame[frame["pareto"]].sort_values("wall_s")
-    ax.plot(front["wall_s"], 100 * front["settlement_rms_error"], "k--", lw=1, label="Pareto front")
-    for _, p in frame.iterrows():
-        style = "s" if p["point"] == "default" else "o"
-        ax.plot(p["wall_s"], 100 * p["settlement_rms_error"], style, mfc="none" if not p["pareto"] else None)
-        ax.annotate(p["point"], (p["wall_s"], 100 * p["settlement_rms_error"]), fontsize=7,
-                    xytext=(4, 2), textcoords="offset points")
-    ax.set_xlabel("wall time (s)")
-    ax.set_ylabel("settlement RMS error vs Terzaghi (% of s_f)")
-    ax.set_title(f"{scene_name}: error against run time")
-    ax.legend(fontsize=8)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), constrained_layout=True)
+    for ax, cost, label in ((axes[0], "dem_steps", "DEM steps"), (axes[1], "wall_s", "wall time (s), after the packing")):
+        if cost == "dem_steps":
+            front = frame[frame["pareto"]].sort_values(cost)
+            ax.plot(front[cost], 100 * front["settlement_rms_error"], "k--", lw=1, label="Pareto front (steps)")
+        for _, p in frame.iterrows():
+            style = "s" if p["point"] == "default" else "o"
+            ax.plot(p[cost], 100 * p["settlement_rms_error"], style, mfc="none" if not p["pareto"] else None)
+            ax.annotate(p["point"], (p[cost], 100 * p["settlement_rms_error"]), fontsize=7, xytext=(4, 2),
+                        textcoords="offset points")
+        ax.set_xlabel(label)
+        ax.set_ylabel("settlement RMS error vs Terzaghi (% of s_f)")
+        ax.set_ylim(bottom=0.0)
+    axes[0].legend(fontsize=8)
+    fig.suptitle(f"{scene_name}: error against cost")
     tmp = path.with_name(path.stem + ".tmp.png")
     fig.savefig(tmp, dpi=120)
     plt.close(fig)

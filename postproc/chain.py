@@ -1,4 +1,4 @@
-"""Closed form of the regular lattice under 1D loading (METHOD.md section 3).
+"""Closed form of the regular lattice under 1D loading (docs/method.md section 3).
 
 Each column is an independent chain of n_z balls between two walls: at every contact
 the solid spring (K_ball/2 between balls, K_ball K_wall/(K_ball + K_wall) at a wall) and
@@ -74,7 +74,7 @@ class Chain:
                 - self.state(kw_rows, force_increment_n)["height_m"])
 
     def drained_m_v(self) -> float:
-        """m_v = ((n_z - 1)/k_bb + 2/k_bw) d^2 / (n_z d) (METHOD.md section 3)."""
+        """m_v = ((n_z - 1)/k_bb + 2/k_bw) d^2 / (n_z d) (docs/method.md section 3)."""
         k = self.solid_stiffness
         d = 2 * self.radius_m
         return ((self.rows - 1) / k[1] + 2 / k[0]) * d**2 / (self.rows * d)

@@ -1,4 +1,4 @@
-"""Finite-volume reference of the Darcy step (METHOD.md section 6, dissipation.mode = "darcy").
+"""Finite-volume reference of the Darcy step (docs/method.md section 8, dissipation.mode = "darcy").
 
 The column is cut into N layers (layer 1 on top), each with one excess pore pressure u_L.
 Over one interval t_k -> t_k+1 (dt) the water balance of layer L is
@@ -169,8 +169,8 @@ def chain_storage(row_layer, contact_stiffness_bb_n_m: float, contact_stiffness_
 
     S is symmetric positive definite (P has full column rank), tridiagonal (an interface
     contact couples only its two layers), and its entries sum to A a sum_c 1/k_c = m_v V with
-    the chain's m_v of METHOD.md section 3. The contact stiffnesses are inputs: the caller
-    derives them (METHOD.md section 1: k_bb = K_ball / 2, k_bw = K_ball K_wall/(K_ball + K_wall))."""
+    the chain's m_v of docs/method.md section 3. The contact stiffnesses are inputs: the caller
+    derives them (docs/method.md section 1: k_bb = K_ball / 2, k_bw = K_ball K_wall/(K_ball + K_wall))."""
     if not (contact_stiffness_bb_n_m > 0 and contact_stiffness_bw_n_m > 0 and area_m2 > 0 and columns >= 1):
         raise ValueError("stiffnesses, area and number of columns must be positive")
     p = chain_contact_weights(row_layer)

@@ -51,7 +51,7 @@ def jittered_packing(n_side, radius, spacing_ratio=0.995, jitter=0.02, seed=1):
 
 
 def pressure_field(x, x0, radius, walls, walls0, pressures):
-    """Independent numpy form of fix water/pressure (METHOD.md s.6), by whole arrays: the
+    """Independent numpy form of fix water/pressure (docs/method.md s.7), by whole arrays: the
     body force on each atom (N x 3), the water load on each wall (6, outward, xlo..zhi), the
     N+1 layer boundaries (top wall first) and the band membership (atoms x interfaces)."""
     p = np.asarray(pressures, float)

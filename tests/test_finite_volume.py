@@ -11,7 +11,7 @@ from postproc import finite_volume as fv
 from postproc import terzaghi
 from postproc.chain import Chain, row_layers
 
-# Table 1 / Table 2 loose lattice (METHOD.md sections 1, 3, 6)
+# Table 1 / Table 2 loose lattice (docs/method.md sections 1, 3, 8)
 K_BALL, K_WALL = 1.4e5, 7.0e5
 K_BB, K_BW = K_BALL / 2, K_BALL * K_WALL / (K_BALL + K_WALL)  # PFC contact stiffnesses
 RADIUS, ROWS, COLUMNS = 1.5e-3, 5, 25 * 25
@@ -245,7 +245,7 @@ def _spring_chain_volume_decrease(row_layer, k_bb, k_bw, area, columns, dp):
     """One column solved as a spring network under the pressure model's water forces, scaled
     to the sample. Unknowns: the top wall (servoed: its total load is fixed, so its
     perturbation carries only the water's push a dp_1 on it) and the ball centres, top
-    first; the bottom wall is fixed. Water forces (METHOD.md section 6): a dp_1 upward on the
+    first; the bottom wall is fixed. Water forces (docs/method.md section 8): a dp_1 upward on the
     top wall; the jump a (dp_L+1 - dp_L) across an interface pushes upward on the two rows
     next to it, half each; nothing inside a layer. Returns each layer's volume decrease, its
     bounds being the walls and the mid-points of the contacts between layers."""
@@ -291,7 +291,7 @@ def test_chain_storage_against_spring_chain(rows, layers):
         dp = rng.normal(0, 1e4, layers)
         decrease = _spring_chain_volume_decrease(rl, K_BB, K_BW, AREA, COLUMNS, dp)
         assert decrease == pytest.approx(-storage @ dp, rel=1e-10)  # S (u0 - u), u - u0 = dp
-    # symmetric positive definite, tridiagonal, total m_v V (METHOD.md section 3)
+    # symmetric positive definite, tridiagonal, total m_v V (docs/method.md section 3)
     assert np.allclose(storage, storage.T, rtol=1e-14, atol=0)
     assert np.all(np.linalg.eigvalsh(storage) > 0)
     assert np.all(np.triu(storage, 2) == 0)
@@ -330,7 +330,7 @@ def test_undrained_pressure_chain_balances_pore_volume_and_water():
     assert np.all((u0 > 0.99e5) & (u0 < 1e5))
 
 
-# --- the loose lattice (METHOD.md section 6) -----------------------------------------------------
+# --- the loose lattice (docs/method.md section 8) -----------------------------------------------------
 
 def _loose_errors(storage, theta):
     column = uniform_column(ROWS, "top")
@@ -345,7 +345,7 @@ def _loose_errors(storage, theta):
 
 
 def test_loose_lattice_lumped_storage_reproduces_method_numbers():
-    # METHOD.md section 6: "3.1 % of s_f from Terzaghi early and 0.27 % for T_v >= 0.2
+    # docs/method.md section 8: "3.1 % of s_f from Terzaghi early and 0.27 % for T_v >= 0.2
     # (backward Euler: 4.2 % throughout)". These come with the spring chain's row
     # compressibilities (the end rows hold the ball-wall contact): a diagonal storage, each
     # row owning half of each ball-ball contact next to it and all of a wall contact.
@@ -364,7 +364,7 @@ def test_loose_lattice_lumped_storage_reproduces_method_numbers():
 def test_loose_lattice_consistent_storage():
     # The consistent (tridiagonal) storage the pressure model's DEM follows: 3.42 % early,
     # 0.64 % for T_v >= 0.2 with Crank-Nicolson, 4.50 % with backward Euler (this module's
-    # figures; METHOD.md section 6 quotes the lumped storage's, tested above).
+    # figures; docs/method.md section 8 quotes the lumped storage's, tested above).
     storage = fv.chain_storage(row_layers(ROWS, ROWS), K_BB, K_BW, AREA, COLUMNS)
     cn_max, cn_late = _loose_errors(storage, 0.5)
     be_max, be_late = _loose_errors(storage, 1.0)

@@ -1,5 +1,5 @@
 """The mini loose scene end to end through the command line, its physics asserted against
-independent calculations (METHOD.md section 3; issue 3's acceptance)."""
+independent calculations (docs/method.md section 3; issue 3's acceptance)."""
 import json
 import subprocess
 import sys

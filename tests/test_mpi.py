@@ -62,7 +62,7 @@ CONVERGED = ["--set", "dem.unbalanced_ratio=1e-8", "--set", "dem.servo_tolerance
 
 def test_whole_run_on_two_ranks_equals_serial(tmp_path):
     """mini_loose through run.py on 1 and 2 ranks: the same stages.csv. Equilibria held to
-    1e-8 (the defaults' 1e-4 let the two float paths stop up to 7e-4 apart, README)."""
+    1e-8 (the defaults' 1e-4 let the two float paths stop up to 7e-4 apart, docs/validation.md)."""
     run_py = HERE.parent / "run.py"
     frames = []
     for ranks in (1, 2):
@@ -79,7 +79,7 @@ def test_whole_run_on_two_ranks_equals_serial(tmp_path):
 
 def test_force_over_a_finished_run_on_two_ranks(tmp_path):
     """--resume --force (what `make run ARGS=--force` passes) over a finished run: every rank
-    starts afresh. It used to deadlock: rank 0 cleared the folder while rank 1 resumed."""
+    starts afresh: if rank 0 cleared the folder while rank 1 resumed, the two would deadlock."""
     cmd = [str(MPIRUN), "-np", "2", sys.executable, str(HERE.parent / "run.py"), "mini_loose",
            "--out", str(tmp_path), "--set", "dissipation.times_s=[200,3000]"]
     first = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
@@ -93,7 +93,7 @@ def test_mini_dense_on_two_ranks_agrees_with_serial_to_the_solver_tolerance(tmp_
     """mini_dense on 1 and 2 ranks from the same cached packing. The two float paths (ghost
     forces summed in another order) stop the equilibria apart by up to the scene's criterion, and
     on a frictional random packing the layer solver then takes other paths within its Eq 38
-    tolerance (0.5 %): the documented limit is 1 % of s_f, not the lattice's 1e-6 (README)."""
+    tolerance (0.5 %): the documented limit is 1 % of s_f, not the lattice's 1e-6 (docs/validation.md)."""
     env = dict(os.environ, POREWATER_CACHE=str(packing_cache_dir))
     outs = []
     for ranks in (1, 2):
@@ -116,7 +116,7 @@ def test_mini_dense_on_two_ranks_agrees_with_serial_to_the_solver_tolerance(tmp_
 
 def test_sweep_on_two_ranks(tmp_path):
     """Off rank 0 a point returns no summary: the sweep must still end cleanly on every rank
-    (it used to fail there on an empty Pareto set), and rank 0 writes the one sweep.csv."""
+    (where the Pareto set is empty), and rank 0 writes the one sweep.csv."""
     r = subprocess.run([str(MPIRUN), "-np", "2", sys.executable, str(HERE.parent / "run.py"), "sweep", "mini_loose",
                         "--out", str(tmp_path), "--grid", "dissipation.solver=bisection",
                         "--set", "dissipation.times_s=[200,3000]"], capture_output=True, text=True, timeout=600)

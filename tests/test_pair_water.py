@@ -1,4 +1,4 @@
-"""Water element forces against hand calculation (Eqs 17-20, METHOD.md section 1)."""
+"""Water element forces against hand calculation (Eqs 17-20, docs/method.md section 1)."""
 import math
 
 import numpy as np

@@ -100,7 +100,7 @@ def test_cli_rejects_bad_key_before_any_dem(tmp_path):
 
 @pytest.mark.slow
 def test_series_wall_water_above_its_cap_stops_with_the_cap(tmp_path):
-    """METHOD.md s.1: Eq 18's series form caps the water's share at the walls; for Table 1
+    """docs/method.md s.1: Eq 18's series form caps the water's share at the walls; for Table 1
     on 5 rows the most B can be is 0.971, below Eq 23's B, so the run must stop and say so."""
     r = subprocess.run([sys.executable, str(ROOT / "run.py"), "mini_loose", "--out", str(tmp_path / "s"),
                         "--set", "contact.wall_water=series"], capture_output=True, text=True, timeout=300)

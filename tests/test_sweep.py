@@ -12,8 +12,10 @@ ROOT = DECKS.parent
 
 
 def test_pareto_by_hand():
-    f = pd.DataFrame({"wall_s": [1.0, 2.0, 3.0, 2.5], "settlement_rms_error": [0.03, 0.01, 0.02, 0.01]})
-    assert pareto(f).tolist() == [True, True, False, False]
+    f = pd.DataFrame({"dem_steps": [1e3, 2e3, 3e3, 2.5e3], "wall_s": [9.0, 1.0, 1.0, 1.0],
+                      "settlement_rms_error": [0.03, 0.01, 0.02, 0.01]})
+    assert pareto(f).tolist() == [True, True, False, False]  # by steps, whatever the wall times
+    assert pareto(f, "wall_s").tolist() == [False, True, False, True]
 
 
 @pytest.mark.slow
@@ -32,7 +34,8 @@ def test_sweep_on_the_mini_scene(tmp_path):
     # the front by its definition: no other point both faster and at least as accurate
     for i, p in frame.iterrows():
         others = frame.drop(index=i)
-        dominated = ((others["wall_s"] <= p["wall_s"]) & (others["settlement_rms_error"] <= p["settlement_rms_error"])).any()
+        dominated = ((others["dem_steps"] <= p["dem_steps"])
+                     & (others["settlement_rms_error"] <= p["settlement_rms_error"])).any()
         assert p["pareto"] == (not dominated)
     assert (tmp_path / "pareto.png").stat().st_size > 10_000
     again = subprocess.run(args, capture_output=True, text=True, timeout=120)  # finished points are reused

@@ -1,4 +1,4 @@
-"""fix water/pressure, the layered pore-pressure field (METHOD.md s.6): band forces and wall
+"""fix water/pressure, the layered pore-pressure field (docs/method.md s.7): band forces and wall
 loads against numpy on an irregular packing (newton on/off, 1 and 2 ranks); the field is
 internal; on a frictionless simple-cubic column the DEM equals the spring chain; the
 pressures and bands survive a restart; and its errors."""
