@@ -5,7 +5,7 @@
 #include "fix_oedometer.h"
 #include "force.h"
 #include "modify.h"
-#include "pair_water.h"
+#include "water_pair.h"
 #include "water_property.h"
 
 using namespace LAMMPS_NS;
@@ -13,12 +13,13 @@ using namespace LAMMPS_NS;
 void ActivateWater::command(int narg, char ** /*arg*/)
 {
   if (narg != 0) error->all(FLERR, "activate_water takes no arguments");
-  // the water is the contact springs (pair water), the pressure field (fix water/pressure)
-  // or both; the field alone needs no pair water
-  auto pair = dynamic_cast<PairWater *>(force->pair_match("^water", 0));
+  // the water is the contact springs (a water pair style), the pressure field (fix
+  // water/pressure) or both; the field alone needs no water pair
+  WaterPair *pair = WaterPair::lookup(lmp);
   bool field = !modify->get_fix_by_style("^water/pressure$").empty();
   if (!pair && !field)
-    error->all(FLERR, "activate_water needs pair_style water (in hybrid/overlay) or a fix water/pressure");
+    error->all(FLERR, "activate_water needs pair_style gran/hooke/history/water, water (in hybrid/overlay), "
+               "or a fix water/pressure");
 
   WaterProperty water;
   water.find(lmp, "activate_water");

@@ -94,7 +94,7 @@ bool FixWaterPressure::in_band(int i, int k) const
   return fabs(water.x0[i][2] - plane[k]) <= atom->radius[i];
 }
 
-// The bands from x0 and the activation walls (METHOD.md s.6): the same at every setup.
+// The bands from x0 and the activation walls (docs/method.md s.7): the same at every setup.
 void FixWaterPressure::set_bands()
 {
   banded = walls->is_activated();
@@ -219,7 +219,12 @@ void FixWaterPressure::restart(char *buf)
 {
   auto state = reinterpret_cast<double *>(buf);
   int n = static_cast<int>(state[0]);
+  bool field = false;
+  for (int layer = 0; layer < n; layer++) field = field || state[layer + 1] != 0.0;
+  // a restart without a field (a dry packing, the seated state) may be layered anew
+  if (!field) return;
   if (n != nlayer)
-    error->all(FLERR, "fix water/pressure {}: the restart file holds {} layers, this fix has {}", id, n, nlayer);
+    error->all(FLERR, "fix water/pressure {}: the restart file holds a field of {} layers, this fix has {}", id, n,
+               nlayer);
   for (int layer = 0; layer < nlayer; layer++) pressure[layer] = state[layer + 1];
 }

@@ -124,7 +124,10 @@ class HertzContact:
 
     @classmethod
     def of_scene(cls, scene) -> "HertzContact":
-        c, r = scene.contact, scene.packing.radius_m
+        """Sized on the largest sphere: its contacts are the stiffest at a given force (the
+        tangent grows as R*^(1/3)) and carry the largest forces (sigma d^2); the system takes the
+        lightest sphere's mass for the time step."""
+        c, r = scene.contact, float(max(scene.packing.radii()))
         force = HERTZ_FORCE_FACTOR * largest_vertical_stress(scene) * (2 * r) ** 2
         return cls(c.youngs_modulus_pa, c.poisson_ratio, r, force, c.wall_normal_stiffness_n_m)
 

@@ -216,7 +216,8 @@ def undrained_step(system: OedometerSystem, k: int, seated: Seated, calibration:
         porosity, m_v_layers = previous.porosity, np.full(n_layers, previous_m_v)
     m_v_start = previous_m_v if previous_m_v else calibration.m_v_m2_n
     sol, steps = phases.field_undrained_balance(system, sigma_to, d_sigma, v0, area, porosity, m_v_layers * v0,
-                                                m_v_start, f"step {k} undrained")
+                                                m_v_start, f"step {k} undrained",
+                                                phases.field_bounds(s, d_sigma, sigma_from))
     w = system.walls()
     height = w["position_m"][5] - w["position_m"][4]
     volumes = system.layer_volumes(w["position_m"])
@@ -268,7 +269,9 @@ def consolidation_stage(system: OedometerSystem, k: int, index: int, und: StepUn
     response = balance.Model.from_dict(und.response) if previous is None else None
     return phases.darcy_stage(system, index, und.times_s[index - 1], und, calibration, previous, dump_path,
                               prefix=step_prefix(k), response=response, porosity=und.porosity,
-                              m_v_m2_n=und.m_v_estimate_m2_n)
+                              m_v_m2_n=und.m_v_estimate_m2_n,
+                              field_range=phases.field_bounds(system.scene, und.sigma_to_pa - und.sigma_from_pa,
+                                                              und.sigma_from_pa))
 
 
 def drained_step(system: OedometerSystem, k: int, und: StepUndrained, dump_path=None) -> StepDrained:
@@ -314,7 +317,8 @@ def _check_time_step(system: OedometerSystem, overlap_m: float, label: str) -> N
 # --- the phase table ------------------------------------------------------------------
 
 def grain_volume(scene) -> float:
-    return scene.n_particles * 4.0 / 3.0 * math.pi * scene.packing.radius_m**3
+    """The grains' volume (m3), sum of 4/3 pi r^3."""
+    return float(np.sum(4.0 / 3.0 * math.pi * np.asarray(scene.packing.radii()) ** 3))
 
 
 def state_before(records: dict, k: int, grains_m3: float):

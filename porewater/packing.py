@@ -19,12 +19,13 @@ from scipy.optimize import brentq
 
 from postproc.report import write_json
 
+from . import sphere_packing
 from .engine import EngineError
 from .records import Packed
 from .scene import Scene
 from .system import OedometerSystem
 
-PROTOCOL = 4  # raise when the generator changes: cached packings of another protocol are not reused
+PROTOCOL = 5  # raise when the generator changes: cached packings of another protocol are not reused
 # the packing equilibrates to its own criterion, so these DEM knobs do not shape it
 DEM_NOT_IN_PACKING = ("unbalanced_ratio", "servo_tolerance", "max_steps", "local_damping")
 FRICTION_TOLERANCE = 2e-3  # the search's tolerance on the compaction friction
@@ -34,6 +35,7 @@ COMPACTION_CRITERION = (1e-3, 2e-3)  # unbalanced ratio, servo tolerance: jammed
 # knobs (the seat phase then equilibrates it to the scene's own criterion)
 SEAT_CRITERION = (1e-4, 2e-4)
 DAMPING = 0.7  # the default local damping, for the same reason
+COMPACTION_CONTACTS = "contacts"  # see compact_and_seat
 # measured on 600 spheres: 0.052 kept its skeleton, 0.08 began to slide, 0.112 collapsed
 # (docs/validation.md)
 LOOSE_COMPACTION_FRICTION = 0.06
@@ -41,7 +43,8 @@ FILES = ("packed.restart", "packed.system.json", "packed.json")
 
 
 def cache_dir(scene: Scene) -> Path | None:
-    """Where a random packing (before the seat phase) is kept, keyed by everything that shapes it."""
+    """Where a random packing (before the seat phase) is kept, keyed by everything that shapes it;
+    None for a lattice or a data file (built in no time)."""
     if scene.packing.kind != "random":
         return None
     key = json.dumps({"protocol": PROTOCOL, "packing": scene.packing.model_dump(), "contact": scene.contact.model_dump(),
@@ -89,19 +92,49 @@ def build(system: OedometerSystem) -> Packed:
     t0 = time.perf_counter()
     system.phase = "pack"
     walls = system.initial_walls()
-    system.create_box(walls)
     p = system.scene.packing
     friction, trials = None, 0
     if p.kind == "lattice":
+        system.create_box(walls)
         nx, ny, nz = p.lattice
         system.engine.fragment("lattice", diameter_m=system.diameter_m, density_kg_m3=p.density_kg_m3,
                                nx=nx, ny=ny, nz=nz)
         system.define_styles(walls)
+    elif p.kind == "data":
+        x, r, density = p.spheres()
+        _place(system, walls, x, r, density)
+    elif p.generator == "geometric":
+        try:
+            generated = sphere_packing.pack_spheres(system.radii_m, p.base_m, p.porosity_target, p.seed)
+        except sphere_packing.UnreachablePorosity as exc:
+            raise EngineError(f"[pack] packing.porosity_target = {p.porosity_target}: {exc}") from None
+        walls = list(generated.walls)
+        _place(system, walls, generated.positions, generated.radii, p.density_kg_m3)
+        trials = 1
     else:
+        system.create_box(walls)
         friction, trials = _build_random(system, walls)
     w = system.walls()
     return Packed(list(w["position_m"]), list(w["stress_pa"]), system.porosity(w["position_m"]),
                   time.perf_counter() - t0, friction, trials)
+
+
+def _place(system: OedometerSystem, walls, positions, radii, density_kg_m3: float) -> None:
+    """Spheres at given positions between given walls: a normalised data file (atom_style
+    sphere, one type) that LAMMPS reads into the box (rank 0 writes it and LAMMPS reads it there)."""
+    system.create_box(walls)
+    path = system.state_dir / "spheres.data"
+    if system.is_root:
+        system.state_dir.mkdir(parents=True, exist_ok=True)
+        lines = ["porewater spheres", "", f"{len(radii)} atoms", "1 atom types"]
+        lines += [f"{float(walls[2 * a]) - 2 * system.diameter_m!r} {float(walls[2 * a + 1]) + 2 * system.diameter_m!r} "
+                  f"{c}lo {c}hi" for a, c in enumerate("xyz")]
+        lines += ["", "Atoms # sphere", ""]
+        lines += [f"{k} 1 {float(2 * rk)!r} {float(density_kg_m3)!r} {float(xk[0])!r} {float(xk[1])!r} {float(xk[2])!r}"
+                  for k, (xk, rk) in enumerate(zip(positions, radii), start=1)]
+        path.write_text("\n".join(lines) + "\n")
+    system.engine.command(f"read_data {path} add append")
+    system.define_styles(walls)
 
 
 def _build_random(system: OedometerSystem, walls) -> tuple[float, int]:
@@ -134,7 +167,9 @@ def compact_and_seat(system: OedometerSystem, mu_c: float) -> float:
     porosity (Eqs 45-52); the system holds the packing."""
     e, s, r = system.engine, system.scene, system.radius_m
     system.restore("inserted")
-    system.set_contacts(mu_c)
+    # the protocol's contacts: the overlay, so that the re-seating at the scene's friction starts
+    # without the tangential springs of the compaction's friction (as the validated packings did)
+    system.set_contacts(mu_c, COMPACTION_CONTACTS)
     e.command(f"fix damping all damping/cundall {DAMPING} {DAMPING}")  # restores reset it
     if s.load.gravity_m_s2 > 0:
         e.command("variable gravity_m_s2 equal 0.0")  # no sedimentation while compacting
@@ -144,7 +179,7 @@ def compact_and_seat(system: OedometerSystem, mu_c: float) -> float:
     system.equilibrate(f"pack: compaction with friction {mu_c:.4f}")
     system.set_equilibrium_criterion(*SEAT_CRITERION)
     system.walls_command(f"vmax {1e-3 * r / system.dt:.6g}", f"servo all {seat}", "fixed zlo")
-    system.set_contacts(s.contact.friction)
+    system.set_contacts(s.contact.friction, COMPACTION_CONTACTS)
     if s.load.gravity_m_s2 > 0:
         e.command(f"variable gravity_m_s2 equal {s.load.gravity_m_s2}")
     system.equilibrate(f"pack: re-seating after friction {mu_c:.4f}")

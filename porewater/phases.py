@@ -13,11 +13,13 @@ import numpy as np
 from postproc import finite_volume as fv
 from postproc import porosity as porosity_mod
 from postproc import terzaghi
+from postproc.chain import row_layers
 
 from . import balance, packing
 from .engine import EngineError
 from .records import Calibration, Layer, Seated, Stage, Undrained
-from .solver import LayerSolution, solve_bisection, solve_broyden, stiffness_from_beta, warm_start
+from .contacts import ContactStiffness
+from .solver import LayerSolution, _stops, solve_bisection, solve_broyden, stiffness_from_beta, warm_start
 from .system import OedometerSystem, chain_model
 
 
@@ -178,6 +180,44 @@ def stage_start(index: int) -> str:
     return f"stage_{index - 1:03d}" if index > 1 else "undrained"
 
 
+# the layer solver on the closed form is cheap: run it to its own optimum, aimed ten times closer
+# than the stage's tolerance so that the DEM's equilibrium lands well inside it
+CHAIN_ITERATIONS, CHAIN_STALL, CHAIN_TIGHTER = 200, 8, 0.1
+
+
+def _chain_predicted(chain, scene, und: Undrained, evaluate, alpha, beta0, jac, on_iteration) -> LayerSolution:
+    """A lattice's stage: the layer solver run on the spring chain's closed form (instant),
+    then one DEM equilibrium at its answer. When the DEM's layers agree with the chain's
+    prediction within the stage's own tolerance (Eq 38 or the floor), that equilibrium is the
+    stage; otherwise the DEM solver goes on from there with the chain's Jacobian. The targets
+    the chain finds out of reach (best_attainable) are then known after one equilibrium, not
+    after a dozen (the lattice's columns are independent chains, docs/method.md s.3)."""
+    d = scene.dissipation
+    nx, ny, nz = scene.packing.lattice
+    w = und.walls_m
+    force = und.increment_pa * (w[1] - w[0]) * (w[3] - w[2]) / (nx * ny)
+    rows = row_layers(nz, d.layers)
+    k_s = ContactStiffness.of_scene(scene).ball_n_m
+    u0_chain = chain.layer_pore_pressure(np.full(nz, und.k_w_undrained_n_m), force, rows)
+
+    def closed_form(beta):
+        k_w = stiffness_from_beta(beta, und.k_w_undrained_n_m, k_s)[rows - 1]
+        return chain.layer_pore_pressure(k_w, force, rows) / u0_chain
+
+    predicted = solve_broyden(closed_form, alpha, beta0, jac, CHAIN_TIGHTER * d.tolerance,
+                              CHAIN_TIGHTER * d.absolute_floor, CHAIN_ITERATIONS, CHAIN_STALL)
+    u = evaluate(predicted.beta)
+    if on_iteration:
+        on_iteration(1, float(np.max(np.abs(u - alpha) / np.maximum(d.tolerance * alpha, d.absolute_floor))))
+    if np.all(np.abs(u - predicted.u_ratio) <= np.maximum(d.tolerance * alpha, d.absolute_floor)):
+        return LayerSolution(predicted.beta, u, _stops(u, alpha, d.tolerance, d.absolute_floor), 1,
+                             predicted.jacobian, predicted.history)
+    sol = solve_broyden(evaluate, alpha, predicted.beta, predicted.jacobian, d.tolerance, d.absolute_floor,
+                        d.max_iterations - 1, d.stall_iterations, on_iteration)
+    sol.iterations += 1
+    return sol
+
+
 def dissipate_stage(system: OedometerSystem, index: int, time_s: float, undrained_record: Undrained,
                     previous: Stage | None, dump_path: Path | None = None, on_iteration=None) -> Stage:
     """One stage of the paper's dissipation: the layers' K_w solved (Eq 35) so that each
@@ -211,7 +251,10 @@ def dissipate_stage(system: OedometerSystem, index: int, time_s: float, undraine
                              np.array([l.u_ratio for l in previous.layers]), [], 0,
                              np.asarray(previous.jacobian))
         beta0, jac = warm_start(prev, alpha, d.absolute_floor), prev.jacobian
-    if d.solver == "broyden":
+    chain = chain_model(s) if d.solver == "broyden" and d.lattice_predictor else None
+    if chain is not None:
+        sol = _chain_predicted(chain, s, und, evaluate, alpha, beta0, jac, on_iteration)
+    elif d.solver == "broyden":
         sol = solve_broyden(evaluate, alpha, beta0, jac, d.tolerance, d.absolute_floor,
                             d.max_iterations, d.stall_iterations, on_iteration)
     else:
@@ -231,7 +274,7 @@ def dissipate_stage(system: OedometerSystem, index: int, time_s: float, undraine
                   sol.iterations, steps[0], time.perf_counter() - t0, w["unbalanced_ratio"],
                   w["servo_error"], system.dt, layers=layers, jacobian=sol.jacobian.tolist())
     if dump_path is not None:
-        system.dump(dump_path, last_porosity[0])
+        system.dump(dump_path, last_porosity[0], time_s=time_s)
     system.checkpoint(f"stage_{index:03d}")
     return stage
 
@@ -239,6 +282,28 @@ def dissipate_stage(system: OedometerSystem, index: int, time_s: float, undraine
 # --- beyond the paper: the pressure field and Darcy flow (docs/method.md s.7-8) -------------
 
 FD_PRESSURE = 0.05  # finite-difference step of the field, as a fraction of the increment
+FIELD_SUCTION, FIELD_SEATING_KEPT = 0.25, 0.5  # the field's trials: see field_bounds
+
+
+def field_bounds(scene, d_sigma: float | None = None, sigma_before: float | None = None) -> tuple[float, float]:
+    """Where the field's trial pressures may go: from a quarter of the increment of suction up to
+    the increment plus half the seating stress. Above, the skeleton would keep less than half
+    its seated effective stress (p near the total stress lifts the top wall and floats the
+    grains); consolidation never asks for either end.
+
+    A schedule's step (porewater.oedometer) from sigma_before by d_sigma: loading, the same with
+    sigma_before for the seating stress; unloading (d_sigma < 0, the water in suction), from a
+    quarter of the decrease past d_sigma up to a quarter of it of pressure, at most half the
+    step's final stress (the skeleton keeps at least half of it)."""
+    ld = scene.load
+    if d_sigma is None:
+        return -FIELD_SUCTION * ld.stress_increment_pa, ld.stress_increment_pa + FIELD_SEATING_KEPT * ld.seating_stress_pa
+    if d_sigma > 0:
+        return -FIELD_SUCTION * d_sigma, d_sigma + FIELD_SEATING_KEPT * sigma_before
+    return (d_sigma - FIELD_SUCTION * abs(d_sigma),
+            min(FIELD_SUCTION * abs(d_sigma), FIELD_SEATING_KEPT * (sigma_before + d_sigma)))
+
+
 FD_BETA = 0.05  # of the springs' beta (Eq 35: u ~ beta u0, so the response is near linear in beta)
 
 
@@ -264,7 +329,8 @@ def undrained_field(system: OedometerSystem, seated: Seated, calibration: Calibr
     v0 = _area(seated.walls_m) * np.array([top - bottom for bottom, top in layer_bounds(seated.walls_m, s.dissipation.layers)])
     storage = np.asarray(calibration.m_v_layers_m2_n) * v0
     sol, steps = field_undrained_balance(system, s.load.seating_stress_pa + d_sigma, d_sigma, v0, _area(seated.walls_m),
-                                         calibration.porosity, storage, calibration.m_v_m2_n, "undrained field")
+                                         calibration.porosity, storage, calibration.m_v_m2_n, "undrained field",
+                                         field_bounds(s))
     # a residual left (stop = "stalled": the equilibria's own scatter) is carried into stage 1
     w = system.walls()
     height = w["position_m"][5] - w["position_m"][4]
@@ -281,14 +347,16 @@ def undrained_field(system: OedometerSystem, seated: Seated, calibration: Calibr
 
 
 def field_undrained_balance(system: OedometerSystem, stress_pa: float, d_sigma: float, v0, area_m2: float,
-                            porosity: float, storage_m3_pa, m_v_m2_n: float, label: str) -> tuple[balance.Solution, int]:
+                            porosity: float, storage_m3_pa, m_v_m2_n: float, label: str,
+                            bounds: tuple[float, float]) -> tuple[balance.Solution, int]:
     """The field's undrained balance from the state the system holds (its layers' volumes v0,
     their pressures zero, its area between the lateral walls area_m2): the top wall servoed to
     stress_pa (lateral walls fixed), a change d_sigma of the vertical total stress, and the
     layers' pressures p solved so that each layer's pore-volume decrease is the water's own compression, D_L = n V_L C_w p_L
     (docs/method.md s.8 with no flow). storage_m3_pa: the skeleton's expected m_v,L V_L (the
-    model's start; at p = d_sigma the skeleton keeps its stresses, so D = 0 there). Returns the
-    solution and the DEM steps; the system holds the solved state."""
+    model's start; at p = d_sigma the skeleton keeps its stresses, so D = 0 there); bounds: the
+    trial pressures' range (field_bounds). Returns the solution and the DEM steps; the system
+    holds the solved state."""
     s = system.scene
     v0 = np.asarray(v0, float)
     system.walls_command("fixed all", f"servo zhi {stress_pa}")
@@ -306,7 +374,8 @@ def field_undrained_balance(system: OedometerSystem, stress_pa: float, d_sigma: 
         return v0 - system.layer_volumes(system.walls()["position_m"]), p.copy()
 
     scale = m_v_m2_n * v0 * abs(d_sigma)
-    sol = balance.solve(evaluate, step, model, scale, s.dissipation.balance_tolerance, s.undrained.max_iterations)
+    sol = balance.solve(evaluate, step, model, scale, s.dissipation.balance_tolerance, s.undrained.max_iterations,
+                        bounds)
     return sol, steps[0]
 
 
@@ -342,7 +411,7 @@ def field_stage(system: OedometerSystem, index: int, time_s: float, und: Undrain
                   steps, time.perf_counter() - t0, w["unbalanced_ratio"], w["servo_error"], system.dt,
                   "terzaghi", "pressure", layers=layers)
     if dump_path is not None:
-        system.dump(dump_path, None, p)
+        system.dump(dump_path, None, p, time_s)
     system.checkpoint(f"stage_{index:03d}")
     return stage
 
@@ -350,7 +419,7 @@ def field_stage(system: OedometerSystem, index: int, time_s: float, und: Undrain
 def darcy_stage(system: OedometerSystem, index: int, time_s: float, und: Undrained, calibration: Calibration,
                 previous: Stage | None, dump_path: Path | None = None, *, prefix: str = "",
                 response: balance.Model | None = None, porosity: float | None = None,
-                m_v_m2_n: float | None = None) -> Stage:
+                m_v_m2_n: float | None = None, field_range: tuple[float, float] | None = None) -> Stage:
     """One theta-step of Darcy flow between the layers, solved with the DEM (docs/method.md
     s.8): the unknowns are the layers' pressures (field) or the beta of their K_w (springs, Eq 35),
     each trial a DEM equilibrium, until every layer's water balance closes.
@@ -359,7 +428,7 @@ def darcy_stage(system: OedometerSystem, index: int, time_s: float, und: Undrain
     the undrained state `und`; prefix names the checkpoints (PREFIXundrained, PREFIXstage_NNN);
     response is the DEM's response at `und` when already measured (else measured here by finite
     differences); porosity (the water's storage n V C_w) and m_v_m2_n (the tolerance's scale)
-    default to the calibration's."""
+    default to the calibration's, field_range (the trial pressures' bounds) to field_bounds(scene)."""
     t0 = time.perf_counter()
     s, d = system.scene, system.scene.dissipation
     porosity = calibration.porosity if porosity is None else porosity
@@ -408,7 +477,7 @@ def darcy_stage(system: OedometerSystem, index: int, time_s: float, und: Undrain
         delta = FD_PRESSURE * s.load.stress_increment_pa if field else FD_BETA
         model = balance.measure_response(evaluate, x_old, u_old, delta, field)
     scale = m_v_m2_n * v_old * abs(und.u_initial_pa)
-    bounds = (-np.inf, np.inf) if field else (0.0, 1.0)
+    bounds = (field_range or field_bounds(s)) if field else (0.0, 1.0)
     sol = balance.solve(evaluate, step, model, scale, d.balance_tolerance, d.max_iterations, bounds)
     w = system.walls()
     boundaries = system.layer_boundaries()
@@ -430,6 +499,6 @@ def darcy_stage(system: OedometerSystem, index: int, time_s: float, und: Undrain
                   "darcy", s.water.model, d.theta, float(drained.sum()), float(sol.residual_m3.sum()), layers,
                   model={**sol.model.to_dict(), "carried_m3": sol.residual_m3.tolist()})
     if dump_path is not None:
-        system.dump(dump_path, last["porosity"], sol.u_pa)
+        system.dump(dump_path, last["porosity"], sol.u_pa, time_s)
     system.checkpoint(f"{prefix}stage_{index:03d}")
     return stage

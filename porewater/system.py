@@ -15,7 +15,7 @@ from postproc.chain import Chain
 from postproc.report import write_json
 
 from . import contacts
-from .engine import WALLS, Engine, EngineError
+from .engine import WALLS, Engine, EngineError, render
 from .scene import Scene
 
 
@@ -42,10 +42,11 @@ class OedometerSystem:
         self.is_root = self.engine.rank == 0
         p = scene.packing
         self.stiffness = contacts.of_scene(scene)
-        self.radius_m = p.radius_m
-        self.diameter_m = 2 * p.radius_m
-        self.particle_volume_m3 = 4.0 / 3.0 * math.pi * p.radius_m**3
-        self.particle_mass_kg = p.density_kg_m3 * self.particle_volume_m3
+        self.radii_m = p.radii()
+        self.radius_m = p.mean_radius_m  # the length scale of skins and speeds
+        self.diameter_m = 2 * float(self.radii_m.max())  # the largest sphere's, for box margins
+        # the lightest sphere sets the time step (Hooke: the same stiffness on every contact)
+        self.particle_mass_kg = p.density_kg_m3 * 4.0 / 3.0 * math.pi * float(self.radii_m.min()) ** 3
         self.water_active = False
         self.k_w_max = 0.0
         self.dt = None
@@ -74,8 +75,10 @@ class OedometerSystem:
         if p.kind == "lattice":
             nx, ny, nz = p.lattice
             return [0.0, nx * d, 0.0, ny * d, 0.0, nz * d]
-        solids = p.n_particles * self.particle_volume_m3
-        height = solids / (1.0 - p.insertion_porosity) / (p.base_m[0] * p.base_m[1])
+        if p.kind == "data":
+            return p.walls()
+        porosity = p.insertion_porosity if p.generator == "compaction" else p.porosity_target
+        height = self.grain_volume() / (1.0 - porosity) / (p.base_m[0] * p.base_m[1])
         return [0.0, p.base_m[0], 0.0, p.base_m[1], 0.0, height]
 
     def create_box(self, walls) -> None:
@@ -86,19 +89,30 @@ class OedometerSystem:
         self.engine.fragment("system", newton="on", **box)
 
     @property
+    def contact_network(self) -> bool:
+        """Whether the dumps carry the contact network: compute contact/local reads the water
+        pairs, which Hertz contacts (gran/hertz/history alone) do not use."""
+        return self.stiffness.law == "hooke"
+
+    @property
     def springs(self) -> bool:
         """The pore water as contact springs (the paper); else as the layers' pressure field."""
         return self.scene.water.model == "springs"
 
-    def set_contacts(self, friction: float) -> None:
+    def set_contacts(self, friction: float, fragment: str = "contacts_fused") -> None:
+        """The solid contact (GRANULAR's gran/hooke/history law) and the water element: by
+        default in one pass over the contacts (the field leaves K_w at zero), their contact
+        history kept when the style is given again (a new friction); "contacts" is the overlay of
+        gran/hooke/history and pair water, whose history restarts when the style is given again."""
         k = self.stiffness
-        kn, kt = k.pair_coefficients
-        common = dict(kn_contact=kn, kt_contact=kt, friction=friction,
-                      skin_m=self.scene.dem.neighbor_skin_fraction * self.radius_m)
-        if self.springs:
-            self.engine.fragment("contacts", water_state="active" if self.water_active else "", **common)
-        else:
-            self.engine.fragment("contacts_solid", law=k.law, **common)
+        if k.law == "hertz":  # no fused or overlay variant: the solid law alone (the field only)
+            kn, kt = k.pair_coefficients
+            self.engine.fragment("contacts_hertz", kn_contact=kn, kt_contact=kt, friction=friction,
+                                 skin_m=self.scene.dem.neighbor_skin_fraction * self.radius_m)
+            return
+        self.engine.fragment(fragment, water_state="active" if self.water_active else "", kn_contact=k.ball_ball_n_m,
+                             kt_contact=k.tangential_n_m, friction=friction,
+                             skin_m=self.scene.dem.neighbor_skin_fraction * self.radius_m)
 
     def define_styles(self, walls, friction: float | None = None) -> None:
         """Everything after atoms and box: the same on a fresh build and on a restore."""
@@ -117,6 +131,8 @@ class OedometerSystem:
         e.fragment("equilibrium_criterion", unbalanced_ratio=s.dem.unbalanced_ratio,
                    servo_tolerance=s.dem.servo_tolerance)
         e.fragment("equilibrium", check_every=s.dem.check_every)
+        if s.output.dump and self.contact_network:
+            e.command("compute contacts all contact/local")  # the contact network of the dumps
         if self.springs:
             e.fragment("measures")
             if self.water_active:
@@ -293,7 +309,8 @@ class OedometerSystem:
         return porosity_mod.porosity(x, r, walls_m)
 
     def grain_volume(self) -> float:
-        return self.scene.n_particles * self.particle_volume_m3
+        """The spheres' volume (m3): incompressible grains."""
+        return float(np.sum(4.0 / 3.0 * math.pi * self.radii_m**3))
 
     def _in_measure(self, sums: np.ndarray, measure: str | None = None) -> np.ndarray:
         """Eq 36 sums in a measure (the scene's by default): zz (vertical) or a third of the
@@ -303,26 +320,28 @@ class OedometerSystem:
         return sums[..., :3].sum(axis=-1) / 3.0
 
     def layer_pore_pressure(self, porosity: float, measure: str | None = None) -> np.ndarray:
-        """Layer means of the springs' u_m = (1 - n) / V_m * sum (Eq 36), Pa."""
+        """Layer means of the springs' u_m = (1 - n) / V_m * sum (Eq 36, V_m each particle's own), Pa."""
         sums = self.engine.compute_array("layer_sums")
         counts = sums[:, 3]
         if np.any(counts == 0):
             raise EngineError(f"[{self.engine.phase}] a layer holds no particle: {counts}")
-        return (1.0 - porosity) / self.particle_volume_m3 * self._in_measure(sums, measure) / counts
+        return (1.0 - porosity) * self._in_measure(sums, measure) / counts
 
     def sample_pore_pressure(self, porosity: float) -> float:
         sums = np.array(self.engine.lmp.numpy.extract_compute("sample_sums", 0, 1), copy=True)
-        return float((1.0 - porosity) / self.particle_volume_m3 * self._in_measure(sums)
-                     / self.scene.n_particles)
+        return float((1.0 - porosity) * self._in_measure(sums) / self.scene.n_particles)
 
     def stress_in_measure(self, stress_pa) -> float:
         """Total stress from the walls in the scene's measure (axis means of wall pairs)."""
         axes = 0.5 * (np.asarray(stress_pa)[0::2] + np.asarray(stress_pa)[1::2])
         return float(axes[2] if self.scene.dissipation.pore_pressure_measure == "vertical" else axes.mean())
 
-    def dump(self, path: Path, porosity: float, layer_pressure_pa=None) -> None:
-        """Stage-end dump that OVITO opens as it is: per-particle K_w, pore pressure (u_m of
-        Eq 36 for springs, its layer's p for the field), layer."""
+    def dump(self, path: Path, porosity: float, layer_pressure_pa=None, time_s: float | None = None) -> None:
+        """A stage's dumps, as OVITO opens them: the particles (position, radius, velocity,
+        force, K_w, pore pressure: u_m of Eq 36 for springs, the layer's p for the field, layer)
+        and, beside them, the contact network (NAME.contacts.dump: the pair's atom IDs, the
+        solid normal and the water force). Each frame's cell is the oedometer's walls and its
+        time the consolidation time."""
         if self.springs:
             measure = self.scene.dissipation.pore_pressure_measure
             expression = ("c_water_stress[3]" if measure == "vertical"
@@ -331,5 +350,26 @@ class OedometerSystem:
         else:
             expression = " + ".join(f"(i_layer == {l}) * {float(p)!r}" for l, p in enumerate(layer_pressure_pa, 1))
             self.engine.fragment("dump_field", expression=expression)
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        self.engine.command(f"write_dump all custom {path} id type x y z radius d_kw v_pore_pressure i_layer")
+        path = Path(path)
+        contacts = path.with_name(path.name.replace(".dump", ".contacts.dump"))
+        path.parent.mkdir(parents=True, exist_ok=True)
+        lines = render("dump_frames", particles=path, contacts=contacts)
+        frames = (path, contacts) if self.contact_network else (path,)
+        self.engine.command(*(lines if self.contact_network else [l for l in lines if " local " not in l]))
+        if self.is_root:
+            walls = self.walls()["position_m"]
+            for frame in frames:
+                frame_header(frame, walls, time_s)
+
+
+def frame_header(path: Path, walls_m, time_s: float | None) -> None:
+    """A LAMMPS text dump's header made the oedometer's: ITEM: TIME the consolidation time (s),
+    the box bounds the walls (the simulation box is larger, to give the servoed walls room)."""
+    lines = Path(path).read_text().splitlines(keepends=True)
+    at = next(i for i, line in enumerate(lines) if line.startswith("ITEM: BOX BOUNDS"))
+    lines[at + 1:at + 4] = [f"{float(walls_m[2 * a])!r} {float(walls_m[2 * a + 1])!r}\n" for a in range(3)]
+    if time_s is not None:
+        lines[0:0] = ["ITEM: TIME\n", f"{float(time_s)!r}\n"]
+    tmp = Path(path).with_name(Path(path).name + ".tmp")
+    tmp.write_text("".join(lines))
+    tmp.replace(path)
