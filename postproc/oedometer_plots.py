@@ -27,7 +27,8 @@ def compression(sigma_eff_pa, void_ratio, path: Path, labels=None) -> dict:
     for i in range(1, len(s)):
         unloading = s[i] < s[i - 1]
         drawn["unloading"].append(bool(unloading))
-        ax.plot(s[i - 1:i + 1] / 1e3, e[i - 1:i + 1], "--" if unloading else "-", color="C1" if unloading else "C0")
+        ax.plot(s[i - 1:i + 1] / 1e3, e[i - 1:i + 1], "--" if unloading else "-", color="C1" if unloading else "C0",
+                zorder=3 if unloading else 2)  # an unload step stays visible under its reload
     ax.plot(s / 1e3, e, "o", color="k", mfc="none")
     for i, (x, y) in enumerate(zip(s, e)):
         ax.annotate(str(i) if labels is None else labels[i], (x / 1e3, y), textcoords="offset points", xytext=(4, 3),

@@ -97,6 +97,21 @@ def test_contacts_and_overlaps_by_hand():
     assert oe.largest_overlap(x, r) == pytest.approx(0.1, rel=1e-12)
 
 
+def test_the_figures_draw_the_steps_and_the_constructions(tmp_path):
+    from postproc import oedometer_plots
+    drawn = oedometer_plots.compression([1e4, 2e4, 4e4, 2e4, 4e4], [0.8, 0.79, 0.77, 0.775, 0.769],
+                                        tmp_path / "compression.png")
+    assert drawn["unloading"] == [False, False, True, False]
+    assert (tmp_path / "compression.png").stat().st_size > 0
+    c_v, d = 1.2e-7, 0.0125
+    t = oe.step_times(c_v, d, 12, 0.01, 0.999)
+    s = 1e-5 * degree(c_v * t / d**2)
+    fits = oe.fit_step(t, s, d)
+    drawn = oedometer_plots.step_fits(t, s, fits.casagrande, fits.taylor, "exact", tmp_path / "step.png")
+    assert drawn["casagrande"]["t50_s"] == fits.casagrande.t50_s and drawn["taylor"]["t90_s"] == fits.taylor.t90_s
+    np.testing.assert_allclose(drawn["settlement_mm"], 1e3 * s)
+
+
 # --- the schedule's phases and scene keys ----------------------------------------------------
 
 def test_the_phase_table_of_a_schedule():
