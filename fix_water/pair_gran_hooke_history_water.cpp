@@ -33,20 +33,7 @@ PairGranHookeHistoryWater::PairGranHookeHistoryWater(LAMMPS *lmp) :
 PairGranHookeHistoryWater::~PairGranHookeHistoryWater()
 {
   if (history && modify->get_fix_by_id(FixContactHistory::ID)) modify->delete_fix(FixContactHistory::ID);
-  if (allocated) {
-    memory->destroy(setflag);
-    memory->destroy(cutsq);
-  }
-}
-
-void PairGranHookeHistoryWater::allocate()
-{
-  allocated = 1;
-  int n = atom->ntypes + 1;
-  memory->create(setflag, n, n, "pair:setflag");
-  memory->create(cutsq, n, n, "pair:cutsq");
-  for (int i = 0; i < n; i++)
-    for (int j = 0; j < n; j++) setflag[i][j] = 0;
+  WaterPair::destroy_type_arrays(this, lmp);
 }
 
 // Kn Kt gamma_n gamma_t xmu dampflag [limit_damping] [active], as gran/hooke/history
@@ -79,7 +66,7 @@ void PairGranHookeHistoryWater::settings(int narg, char **arg)
 void PairGranHookeHistoryWater::coeff(int narg, char **arg)
 {
   if (narg != 2) error->all(FLERR, "pair_coeff for {} takes only the two type ranges", STYLE);
-  if (!allocated) allocate();
+  if (!allocated) WaterPair::allocate_type_arrays(this, lmp);
   int ilo, ihi, jlo, jhi;
   utils::bounds(FLERR, arg[0], 1, atom->ntypes, ilo, ihi, error);
   utils::bounds(FLERR, arg[1], 1, atom->ntypes, jlo, jhi, error);

@@ -48,7 +48,6 @@ class PairGranHookeHistoryWater : public Pair, public WaterPair {
   std::vector<double> maxrad;    // per type
   class FixContactHistory *history;
 
-  void allocate();
 };
 
 }    // namespace LAMMPS_NS

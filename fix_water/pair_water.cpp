@@ -23,21 +23,8 @@ PairWater::PairWater(LAMMPS *lmp) : Pair(lmp), activated(0), cut_global(0.0)
 
 PairWater::~PairWater()
 {
-  if (allocated) {
-    memory->destroy(setflag);
-    memory->destroy(cutsq);
-  }
+  WaterPair::destroy_type_arrays(this, lmp);
 }
-void PairWater::allocate()
-{
-  allocated = 1;
-  int n = atom->ntypes + 1;
-  memory->create(setflag, n, n, "pair:setflag");
-  memory->create(cutsq, n, n, "pair:cutsq");
-  for (int i = 0; i < n; i++)
-    for (int j = 0; j < n; j++) setflag[i][j] = 0;
-}
-
 void PairWater::settings(int narg, char **arg)
 {
   if (narg == 1 && strcmp(arg[0], "active") == 0)
@@ -49,7 +36,7 @@ void PairWater::settings(int narg, char **arg)
 void PairWater::coeff(int narg, char **arg)
 {
   if (narg != 2) error->all(FLERR, "pair_coeff for water takes only the two type ranges");
-  if (!allocated) allocate();
+  if (!allocated) WaterPair::allocate_type_arrays(this, lmp);
   int ilo, ihi, jlo, jhi;
   utils::bounds(FLERR, arg[0], 1, atom->ntypes, ilo, ihi, error);
   utils::bounds(FLERR, arg[1], 1, atom->ntypes, jlo, jhi, error);

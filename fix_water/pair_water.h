@@ -36,7 +36,6 @@ class PairWater : public Pair, public WaterPair {
   int activated;
   double cut_global;
 
-  void allocate();
 };
 
 }    // namespace LAMMPS_NS

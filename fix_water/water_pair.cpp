@@ -1,8 +1,10 @@
 #include "water_pair.h"
 
+#include "atom.h"
 #include "error.h"
 #include "force.h"
 #include "lammps.h"
+#include "memory.h"
 #include "pair.h"
 
 using namespace LAMMPS_NS;
@@ -22,4 +24,21 @@ WaterPair *WaterPair::find(LAMMPS *lmp, const char *caller)
   if (!pair)
     lmp->error->all(FLERR, "{} needs pair_style gran/hooke/history/water, or water (in hybrid/overlay)", caller);
   return pair;
+}
+
+void WaterPair::allocate_type_arrays(Pair *pair, LAMMPS *lmp)
+{
+  pair->allocated = 1;
+  int n = lmp->atom->ntypes + 1;
+  lmp->memory->create(pair->setflag, n, n, "pair:setflag");
+  lmp->memory->create(pair->cutsq, n, n, "pair:cutsq");
+  for (int i = 0; i < n; i++)
+    for (int j = 0; j < n; j++) pair->setflag[i][j] = 0;
+}
+
+void WaterPair::destroy_type_arrays(Pair *pair, LAMMPS *lmp)
+{
+  if (!pair->allocated) return;
+  lmp->memory->destroy(pair->setflag);
+  lmp->memory->destroy(pair->cutsq);
 }

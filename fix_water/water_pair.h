@@ -22,6 +22,11 @@ class WaterPair {
   // The water pair style in use; an error naming `caller` when there is none.
   static WaterPair *find(class LAMMPS *lmp, const char *caller);
 
+  // A pair style's per-type-pair arrays (setflag cleared, cutsq), and their release: the same
+  // for every pair style with one coefficient line `pair_coeff * *`.
+  static void allocate_type_arrays(class Pair *pair, class LAMMPS *lmp);
+  static void destroy_type_arrays(class Pair *pair, class LAMMPS *lmp);
+
  protected:
   ~WaterPair() = default;
 };

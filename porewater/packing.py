@@ -36,6 +36,7 @@ COMPACTION_CRITERION = (1e-3, 2e-3)  # unbalanced ratio, servo tolerance: jammed
 SEAT_CRITERION = (1e-4, 2e-4)
 DAMPING = 0.7  # the default local damping, for the same reason
 COMPACTION_CONTACTS = "contacts"  # see compact_and_seat
+COMPACTION_STEPS = 5  # the compaction's step budget, in dem.max_steps
 # measured on 600 spheres: 0.052 kept its skeleton, 0.08 began to slide, 0.112 collapsed
 # (docs/validation.md)
 LOOSE_COMPACTION_FRICTION = 0.06
@@ -176,7 +177,9 @@ def compact_and_seat(system: OedometerSystem, mu_c: float) -> float:
     seat = s.load.seating_stress_pa
     system.walls_command("fixed all", f"servo zhi {seat}", f"vmax {2e-3 * r / system.dt:.6g}")
     system.set_equilibrium_criterion(*COMPACTION_CRITERION)  # the re-seating then verifies
-    system.equilibrate(f"pack: compaction with friction {mu_c:.4f}")
+    # from the insertion's porosity 0.8 to jamming: a long dynamic process, not an equilibrium near a
+    # state, so its own budget (the user never has to raise dem.max_steps for a packing)
+    system.equilibrate(f"pack: compaction with friction {mu_c:.4f}", COMPACTION_STEPS * s.dem.max_steps)
     system.set_equilibrium_criterion(*SEAT_CRITERION)
     system.walls_command(f"vmax {1e-3 * r / system.dt:.6g}", f"servo all {seat}", "fixed zlo")
     system.set_contacts(s.contact.friction, COMPACTION_CONTACTS)

@@ -253,9 +253,9 @@ class OedometerSystem:
         """fix_modify of the walls: servo WALL STRESS, fixed WALL, vmax V (docs/plugin.md)."""
         self.engine.command(*(f"fix_modify walls {line}" for line in lines))
 
-    def equilibrate(self, label: str) -> int:
+    def equilibrate(self, label: str, max_steps: int | None = None) -> int:
         self.engine.phase = label
-        return self.engine.run_to_equilibrium(label, self.scene.dem.max_steps)
+        return self.engine.run_to_equilibrium(label, max_steps or self.scene.dem.max_steps)
 
     def load(self, label: str, axes: str, stress_pa: float) -> tuple[int, dict]:
         """Servo the walls of `axes` to stress_pa (the base zlo stays fixed, the others of
