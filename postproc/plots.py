@@ -38,7 +38,7 @@ def _terzaghi_curve(t_stages, calibration: dict, drainage: str):
     c_v = calibration["c_v_m2_s"]
     if c_v is None or not np.isfinite(c_v):
         return None, None
-    t = np.geomspace(t_stages.min() / 3, t_stages.max() * 1.2, 300)
+    t = np.geomspace(t_stages.min() / 3, t_stages.max() * 1.2, 150)  # enough for a smooth curve
     tv = terzaghi.time_factor(t, c_v, terzaghi.drainage_path(calibration["height_m"], drainage))
     return t, tv
 
@@ -100,12 +100,12 @@ def layer_pore_pressure(layers: pd.DataFrame, calibration: dict, path: Path) -> 
     t_curve, tv_curve = _terzaghi_curve(t_all, calibration, drainage)
     bounds = terzaghi.equal_layer_bounds(n)
     dem_label = "DEM, prescribed (Eq 40 targets)" if mode == "terzaghi" else "DEM (predicted)"
+    curves = None if t_curve is None else np.array([terzaghi.layer_targets(bounds, x, drainage) for x in tv_curve])
     for l, ax in zip(range(1, n + 1), axes[:, 0]):
         rows = layers[layers["layer"] == l]
         t = rows["time_s"].to_numpy()
-        if t_curve is not None:
-            curve = np.array([terzaghi.layer_targets(bounds, x, drainage)[l - 1] for x in tv_curve])
-            ax.plot(t_curve, curve, "k-", label="Terzaghi, layer average (Eq 40)")
+        if curves is not None:
+            ax.plot(t_curve, curves[:, l - 1], "k-", label="Terzaghi, layer average (Eq 40)")
         flagged = (rows["stop"] == "best_attainable").to_numpy()
         ax.plot(t[~flagged], rows["u_ratio"].to_numpy()[~flagged], "o", mfc="none", label=dem_label)
         if flagged.any():
