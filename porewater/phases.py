@@ -19,7 +19,7 @@ from . import balance, packing
 from .engine import EngineError
 from .records import Calibration, Layer, Seated, Stage, Undrained
 from .contacts import ContactStiffness
-from .solver import LayerSolution, _stops, solve_bisection, solve_broyden, stiffness_from_beta, warm_start
+from .solver import LayerSolution, layer_stops, solve_bisection, solve_broyden, stiffness_from_beta, warm_start
 from .system import OedometerSystem, chain_model
 
 
@@ -210,7 +210,7 @@ def _chain_predicted(chain, scene, und: Undrained, evaluate, alpha, beta0, jac, 
     if on_iteration:
         on_iteration(1, float(np.max(np.abs(u - alpha) / np.maximum(d.tolerance * alpha, d.absolute_floor))))
     if np.all(np.abs(u - predicted.u_ratio) <= np.maximum(d.tolerance * alpha, d.absolute_floor)):
-        return LayerSolution(predicted.beta, u, _stops(u, alpha, d.tolerance, d.absolute_floor), 1,
+        return LayerSolution(predicted.beta, u, layer_stops(u, alpha, d.tolerance, d.absolute_floor), 1,
                              predicted.jacobian, predicted.history)
     sol = solve_broyden(evaluate, alpha, predicted.beta, predicted.jacobian, d.tolerance, d.absolute_floor,
                         d.max_iterations - 1, d.stall_iterations, on_iteration)

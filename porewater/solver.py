@@ -34,7 +34,8 @@ def _scaled(u_ratio, alpha, tolerance, floor):
     return (u_ratio - alpha) / np.maximum(tolerance * alpha, floor)
 
 
-def _stops(u_ratio, alpha, tolerance, floor) -> list[str]:
+def layer_stops(u_ratio, alpha, tolerance, floor) -> list[str]:
+    """Each layer's stop: tolerance (Eq 38), floor (the absolute floor) or best_attainable."""
     err = np.abs(u_ratio - alpha)
     return ["tolerance" if e <= tolerance * a else "floor" if e <= floor else "best_attainable"
             for e, a in zip(err, alpha)]
@@ -148,7 +149,7 @@ def solve_broyden(evaluate: Callable[[np.ndarray], np.ndarray], alpha, beta_star
     if not np.array_equal(x, last):
         u = trial(x)  # leave the DEM in the accepted state
     beta = np.exp(x)
-    return LayerSolution(beta, u, _stops(u, alpha, tolerance, floor), n_eval, jac, history)
+    return LayerSolution(beta, u, layer_stops(u, alpha, tolerance, floor), n_eval, jac, history)
 
 
 def solve_bisection(evaluate: Callable[[np.ndarray], np.ndarray], alpha, beta_start,
@@ -182,5 +183,5 @@ def solve_bisection(evaluate: Callable[[np.ndarray], np.ndarray], alpha, beta_st
     if not np.array_equal(beta, best[1]):
         beta, u = best[1], evaluate(best[1])
         n_eval += 1
-    return LayerSolution(beta, u, _stops(u, alpha, tolerance, floor), n_eval,
+    return LayerSolution(beta, u, layer_stops(u, alpha, tolerance, floor), n_eval,
                          np.eye(len(alpha)), history)
