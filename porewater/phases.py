@@ -467,8 +467,11 @@ def darcy_stage(system: OedometerSystem, index: int, time_s: float, und: Undrain
             system.set_water_stiffness(stiffness_from_beta(x, und.k_w_undrained_n_m, system.stiffness.ball_n_m))
         steps[0] += system.equilibrate(label)
         w = system.walls()
-        last["porosity"] = system.porosity(w["position_m"])
-        u = x.copy() if field else system.layer_pore_pressure(last["porosity"], "vertical")
+        if field:  # the field's u is its own unknown: no measure, no porosity (Eqs 45-52) to compute
+            u = x.copy()
+        else:
+            last["porosity"] = system.porosity(w["position_m"])
+            u = system.layer_pore_pressure(last["porosity"], "vertical")
         return v_old - system.layer_volumes(w["position_m"]), u
 
     if model is None and response is not None:
@@ -499,6 +502,6 @@ def darcy_stage(system: OedometerSystem, index: int, time_s: float, und: Undrain
                   "darcy", s.water.model, d.theta, float(drained.sum()), float(sol.residual_m3.sum()), layers,
                   model={**sol.model.to_dict(), "carried_m3": sol.residual_m3.tolist()})
     if dump_path is not None:
-        system.dump(dump_path, last["porosity"], sol.u_pa, time_s)
+        system.dump(dump_path, last.get("porosity"), sol.u_pa, time_s)
     system.checkpoint(f"{prefix}stage_{index:03d}")
     return stage
