@@ -65,13 +65,7 @@ void PairGranHookeHistoryWater::settings(int narg, char **arg)
 
 void PairGranHookeHistoryWater::coeff(int narg, char **arg)
 {
-  if (narg != 2) error->all(FLERR, "pair_coeff for {} takes only the two type ranges", STYLE);
-  if (!allocated) WaterPair::allocate_type_arrays(this, lmp);
-  int ilo, ihi, jlo, jhi;
-  utils::bounds(FLERR, arg[0], 1, atom->ntypes, ilo, ihi, error);
-  utils::bounds(FLERR, arg[1], 1, atom->ntypes, jlo, jhi, error);
-  for (int i = ilo; i <= ihi; i++)
-    for (int j = MAX(jlo, i); j <= jhi; j++) setflag[i][j] = 1;
+  WaterPair::set_type_pairs(this, lmp, narg, arg, STYLE);
 }
 
 void PairGranHookeHistoryWater::init_style()

@@ -6,6 +6,7 @@
 #include "lammps.h"
 #include "memory.h"
 #include "pair.h"
+#include "utils.h"
 
 using namespace LAMMPS_NS;
 
@@ -41,4 +42,15 @@ void WaterPair::destroy_type_arrays(Pair *pair, LAMMPS *lmp)
   if (!pair->allocated) return;
   lmp->memory->destroy(pair->setflag);
   lmp->memory->destroy(pair->cutsq);
+}
+
+void WaterPair::set_type_pairs(Pair *pair, LAMMPS *lmp, int narg, char **arg, const char *style)
+{
+  if (narg != 2) lmp->error->all(FLERR, "pair_coeff for {} takes only the two type ranges", style);
+  if (!pair->allocated) allocate_type_arrays(pair, lmp);
+  int ilo, ihi, jlo, jhi;
+  utils::bounds(FLERR, arg[0], 1, lmp->atom->ntypes, ilo, ihi, lmp->error);
+  utils::bounds(FLERR, arg[1], 1, lmp->atom->ntypes, jlo, jhi, lmp->error);
+  for (int i = ilo; i <= ihi; i++)
+    for (int j = MAX(jlo, i); j <= jhi; j++) pair->setflag[i][j] = 1;
 }

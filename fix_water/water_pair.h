@@ -26,6 +26,9 @@ class WaterPair {
   // for every pair style with one coefficient line `pair_coeff * *`.
   static void allocate_type_arrays(class Pair *pair, class LAMMPS *lmp);
   static void destroy_type_arrays(class Pair *pair, class LAMMPS *lmp);
+  // pair_coeff I J with no coefficients: marks the type pairs set (an error naming `style`
+  // for anything else).
+  static void set_type_pairs(class Pair *pair, class LAMMPS *lmp, int narg, char **arg, const char *style);
 
  protected:
   ~WaterPair() = default;

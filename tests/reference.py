@@ -119,3 +119,18 @@ def darcy_finite_volume(storage, porosity, thickness_m, permeability_m_s, area_m
         settlement.append(np.sum(storage @ (u0 - u)) / area_m2)
         t_old = t_new
     return u0, np.array(settlement)
+
+
+def lattice_settlement(scene, undrained_record: dict, porosity: float, increment_pa: float, times_s):
+    """The finite-volume settlement of a lattice run's own discretisation (its layers as its
+    undrained state left them, its theta): lattice_column_storage and darcy_finite_volume."""
+    nx, ny, nz = scene.packing.lattice
+    kb, kwall = scene.contact.ball_normal_stiffness_n_m, scene.contact.wall_normal_stiffness_n_m
+    w = undrained_record["walls_m"]
+    area = (w[1] - w[0]) * (w[3] - w[2])
+    storage = lattice_column_storage(nz, scene.dissipation.layers, kb / 2, kb * kwall / (kb + kwall), area / (nx * ny),
+                                     nx * ny)
+    thickness = np.asarray(undrained_record["layer_volume_m3"]) / area
+    return darcy_finite_volume(storage, porosity, thickness, scene.permeability_layers(), area,
+                               scene.fluid.water_unit_weight_n_m3, scene.fluid.water_compressibility_m2_n,
+                               scene.fluid.drainage, increment_pa, times_s, scene.dissipation.theta)

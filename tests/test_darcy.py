@@ -12,7 +12,7 @@ import pandas as pd
 import pytest
 
 from porewater.scene import DECKS, load_scene
-from reference import darcy_finite_volume, lattice_column_storage
+from reference import lattice_settlement
 
 pytestmark = pytest.mark.slow  # end-to-end runs (make test-fast leaves them out)
 ROOT = DECKS.parent
@@ -35,17 +35,9 @@ def run(tmp_path_factory, name, *sets):
 
 def reference(result):
     """The independent finite-volume settlement of the run's own discretisation."""
-    s, cal, und = result["scene"], result["calibration"], result["undrained"]
-    nx, ny, nz = s.packing.lattice
-    kb, kwall = s.contact.ball_normal_stiffness_n_m, s.contact.wall_normal_stiffness_n_m
-    w = und["walls_m"]
-    area = (w[1] - w[0]) * (w[3] - w[2])
-    storage = lattice_column_storage(nz, s.dissipation.layers, kb / 2, kb * kwall / (kb + kwall), area / (nx * ny),
-                                     nx * ny)
-    thickness = np.asarray(und["layer_volume_m3"]) / area  # the layers as the undrained state left them
-    return darcy_finite_volume(storage, cal["porosity"], thickness, s.permeability_layers(), area,
-                               s.fluid.water_unit_weight_n_m3, s.fluid.water_compressibility_m2_n, s.fluid.drainage,
-                               s.load.stress_increment_pa, s.dissipation.times_s, s.dissipation.theta)
+    s = result["scene"]
+    return lattice_settlement(s, result["undrained"], result["calibration"]["porosity"], s.load.stress_increment_pa,
+                              s.dissipation.times_s)
 
 
 CASES = {

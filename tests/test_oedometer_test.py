@@ -20,7 +20,7 @@ from porewater import oedometer as oe
 from porewater.pipeline import phase_table
 from porewater.scene import DECKS, SceneError, load_scene
 from postproc import cv_fit
-from reference import darcy_finite_volume, lattice_column_storage
+from reference import lattice_settlement
 
 ROOT = DECKS.parent
 STEPS_COLUMNS = ["step", "sigma_v_pa", "sigma_eff_v_pa", "void_ratio", "strain", "m_v_m2_n", "compression_index",
@@ -184,17 +184,8 @@ def lattice_reference(out, scene, k: int):
     same discretisation: the chain's storage assembled contact by contact, the step's layers at
     its undrained state, its increment, theta and times."""
     und = json.loads((out / "state" / f"{oe.undrained_name(k)}.json").read_text())["record"]
-    nx, ny, nz = scene.packing.lattice
-    kb, kwall = scene.contact.ball_normal_stiffness_n_m, scene.contact.wall_normal_stiffness_n_m
-    w = und["walls_m"]
-    area = (w[1] - w[0]) * (w[3] - w[2])
-    storage = lattice_column_storage(nz, scene.dissipation.layers, kb / 2, kb * kwall / (kb + kwall), area / (nx * ny),
-                                     nx * ny)
-    thickness = np.asarray(und["layer_volume_m3"]) / area
-    _, settlement = darcy_finite_volume(storage, und["porosity"], thickness, scene.permeability_layers(), area,
-                                        scene.fluid.water_unit_weight_n_m3, scene.fluid.water_compressibility_m2_n,
-                                        scene.fluid.drainage, und["sigma_to_pa"] - und["sigma_from_pa"], und["times_s"],
-                                        scene.dissipation.theta)
+    _, settlement = lattice_settlement(scene, und, und["porosity"], und["sigma_to_pa"] - und["sigma_from_pa"],
+                                       und["times_s"])
     return np.asarray(und["times_s"]), settlement
 
 
