@@ -33,7 +33,6 @@ from .engine import EngineError
 from .records import Calibration, Record, Seated, Stage, Undrained
 from .system import OedometerSystem
 
-MIN_CONTACTS = 2  # a grain with fewer contacts at activation is a rattler: left out of the bands
 HALF_STEP = 0.5  # the c_v estimate's trial: every layer's pressure lowered by this fraction of the increment
 
 
@@ -205,10 +204,7 @@ def undrained_step(system: OedometerSystem, k: int, seated: Seated, calibration:
     rattlers = 0
     if k == 1:
         system.activate_water(walls0)
-        x, r = system.engine.gather("x", 3), system.engine.gather("radius", 1)
-        loose = np.nonzero(contact_counts(x, r, walls0) < MIN_CONTACTS)[0] + 1  # gather orders by atom ID
-        system.exclude_from_bands(loose)
-        rattlers = len(loose)
+        rattlers = phases.exclude_rattlers(system, walls0)
         v0 = area * np.array([top - bottom for bottom, top in phases.layer_bounds(walls0, n_layers)])
         porosity, m_v_layers = calibration.porosity, np.asarray(calibration.m_v_layers_m2_n)
     else:

@@ -316,6 +316,21 @@ def _area(walls_m) -> float:
     return (walls_m[1] - walls_m[0]) * (walls_m[3] - walls_m[2])
 
 
+MIN_CONTACTS = 2  # a grain with fewer contacts at activation is a rattler: left out of the bands
+
+
+def exclude_rattlers(system: OedometerSystem, walls_m) -> int:
+    """Leave the rattlers (fewer than MIN_CONTACTS contacts at activation) out of the field's
+    interface bands: pushed by a share of a jump, a loose grain moves by microns and with it its
+    layer's boundary, swamping the layers' volume changes. Returns how many."""
+    from .oedometer import contact_counts
+
+    x, r = system.engine.gather("x", 3), system.engine.gather("radius", 1)
+    loose = np.nonzero(contact_counts(x, r, walls_m) < MIN_CONTACTS)[0] + 1  # gather orders by atom ID
+    system.exclude_from_bands(loose)
+    return len(loose)
+
+
 def undrained_field(system: OedometerSystem, seated: Seated, calibration: Calibration) -> Undrained:
     """The field's undrained loading: the top wall to seating + increment (lateral walls
     fixed), and the layers' pressures solved so that each layer's pore-volume decrease is the
@@ -324,7 +339,9 @@ def undrained_field(system: OedometerSystem, seated: Seated, calibration: Calibr
     s = system.scene
     system.restore("seated")
     system.phase = "undrained"
-    system.activate_water(system.walls()["position_m"])
+    walls0 = system.walls()["position_m"]
+    system.activate_water(walls0)
+    exclude_rattlers(system, walls0)
     d_sigma = s.load.stress_increment_pa
     v0 = _area(seated.walls_m) * np.array([top - bottom for bottom, top in layer_bounds(seated.walls_m, s.dissipation.layers)])
     storage = np.asarray(calibration.m_v_layers_m2_n) * v0
