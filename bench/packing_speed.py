@@ -70,9 +70,10 @@ class Seat:
         e.fragment("water_properties")
         e.fragment("contacts", water_state="", kn_contact=kn, kt_contact=kn, friction=FRICTION, skin_m=0.1 * RADIUS)
         e.fragment("walls", **dict(zip(WALLS, walls)), kn_ball=K_BALL, kn_wall=K_WALL, wall_water="rigid", gain=0.5,
-                   vmax=1e-3 * RADIUS / self.dt, servo_tolerance=SERVO_TOLERANCE, check_every=CHECK_EVERY)
+                   vmax=1e-3 * RADIUS / self.dt, check_every=CHECK_EVERY)
         e.fragment("integrate", damping=DAMPING)
-        e.fragment("equilibrium_criterion", unbalanced_ratio=UNBALANCED, servo_tolerance=SERVO_TOLERANCE)
+        e.fragment("equilibrium_criterion", unbalanced_ratio=UNBALANCED, servo_tolerance=SERVO_TOLERANCE,
+               consecutive_checks=1, reference="contact")
         e.fragment("equilibrium", check_every=CHECK_EVERY)
         e.fragment("measures")
         e.command(f"timestep {self.dt!r}")

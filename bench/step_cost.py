@@ -46,8 +46,7 @@ def build(kind: str) -> tuple[Engine, float]:
         e.command(f"pair_style gran/hooke/history {0.5 * K_BALL} {0.5 * K_BALL} 0.0 0.0 0.5 0",
                   "pair_coeff * *", f"neighbor {0.1 * RADIUS} bin", "neigh_modify delay 0 every 1 check yes")
     e.fragment("walls", **walls, kn_contact=K_BALL * K_WALL / (K_BALL + K_WALL),
-               wall_water="rigid", gain=0.5, vmax=1.0, check_every=25,
-               servo_tolerance=1e-4)
+               wall_water="rigid", gain=0.5, vmax=1.0, check_every=25)
     e.fragment("integrate", damping=0.7)
     mass = DENSITY * 4 / 3 * 3.141592653589793 * RADIUS**3
     kw = 264 * K_BALL if water else 0.0

@@ -22,8 +22,9 @@ static inline double inward(int w) { return (w % 2 == 0) ? 1.0 : -1.0; }
 
 FixOedometer::FixOedometer(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), k_solid(0.0), kn_wall(0.0), gain(0.5),
-    vmax(1.0), servo_tolerance(1e-3), activated(0), check_every(1), field(nullptr), energy(0.0),
-    unbalanced_ratio(1.0), speed_max(0.0)
+    vmax(1.0), servo_tolerance(1e-3), equilibrium_ratio(1e-4), solid_reference(0), equilibrium_checks(0),
+    activated(0), check_every(1), field(nullptr), energy(0.0), unbalanced_ratio(1.0), unbalanced_solid(1.0),
+    speed_max(0.0)
 {
   int seen[NWALL] = {0};
   for (int w = 0; w < NWALL; w++) {
@@ -135,7 +136,18 @@ int FixOedometer::modify_param(int narg, char **arg)
   if (strcmp(arg[0], "servo_tolerance") == 0) {
     if (narg < 2) error->all(FLERR, "fix_modify {}: servo_tolerance needs a value", id);
     servo_tolerance = utils::numeric(FLERR, arg[1], false, lmp);
+    if (!(servo_tolerance > 0.0)) error->all(FLERR, "fix_modify {}: servo_tolerance must be > 0", id);
     return 2;
+  }
+  if (strcmp(arg[0], "equilibrium") == 0) {
+    if (narg < 2) error->all(FLERR, "fix_modify {}: use equilibrium RATIO [reference contact|solid]", id);
+    equilibrium_ratio = utils::numeric(FLERR, arg[1], false, lmp);
+    if (!(equilibrium_ratio > 0.0)) error->all(FLERR, "fix_modify {}: equilibrium RATIO must be > 0", id);
+    if (narg < 4 || strcmp(arg[2], "reference") != 0) return 2;
+    if (strcmp(arg[3], "contact") == 0) solid_reference = 0;
+    else if (strcmp(arg[3], "solid") == 0) solid_reference = 1;
+    else error->all(FLERR, "fix_modify {}: equilibrium reference must be contact or solid, not {}", id, arg[3]);
+    return 4;
   }
   if (strcmp(arg[0], "vmax") == 0) {
     if (narg < 2) error->all(FLERR, "fix_modify {}: vmax needs a value", id);
@@ -175,12 +187,21 @@ double FixOedometer::servo_error() const
 void FixOedometer::setup(int /*vflag*/)
 {
   contact_forces(true);
+  equilibrium_checks = 0;    // a run's count starts with its own first check
 }
 
 void FixOedometer::post_force(int /*vflag*/)
 {
-  contact_forces(update->ntimestep % check_every == 0);
+  bool check = update->ntimestep % check_every == 0;
+  contact_forces(check);
+  if (check) equilibrium_checks = meets_criterion() ? equilibrium_checks + 1 : 0;
   servo_walls();
+}
+
+bool FixOedometer::meets_criterion() const
+{
+  double ratio = solid_reference ? unbalanced_solid : unbalanced_ratio;
+  return ratio < equilibrium_ratio && servo_error() < servo_tolerance;
 }
 
 // One ball-wall contact: solid overlap delta, water stiffness K_w,c (docs/method.md s.1) and the
@@ -218,8 +239,9 @@ void FixOedometer::contact_forces(bool tally_unbalanced)
   int nlocal = atom->nlocal;
   for (int w = 0; w < NWALL; w++) measured[w] = position[w];
 
-  // local sums: force[6], ksum[6], ncontact[6], energy, sum |f|, atoms
-  double local[3 * NWALL + 3] = {0.0};
+  // local sums: force[6], ksum[6], ncontact[6], energy, sum |f|, atoms, solid force
+  constexpr int NSUM = 3 * NWALL + 4;
+  double local[NSUM] = {0.0};
   for (int i = 0; i < nlocal; i++) {
     if (!(mask[i] & groupbit)) continue;
     double gap, delta, kwc, c;
@@ -232,6 +254,7 @@ void FixOedometer::contact_forces(bool tally_unbalanced)
       local[NWALL + w] += k_solid + kwc;
       local[2 * NWALL + w] += 1.0;
       local[3 * NWALL] += 0.5 * (fsolid * delta + fwater * c);
+      local[3 * NWALL + 3] += fsolid;
     }
     if (tally_unbalanced) {
       local[3 * NWALL + 1] += sqrt(f[i][0] * f[i][0] + f[i][1] * f[i][1] + f[i][2] * f[i][2]);
@@ -239,8 +262,8 @@ void FixOedometer::contact_forces(bool tally_unbalanced)
     }
   }
 
-  double total[3 * NWALL + 3];
-  MPI_Allreduce(local, total, 3 * NWALL + 3, MPI_DOUBLE, MPI_SUM, world);
+  double total[NSUM];
+  MPI_Allreduce(local, total, NSUM, MPI_DOUBLE, MPI_SUM, world);
   double contacts = 0.0, contact_force = 0.0;
   for (int w = 0; w < NWALL; w++) {
     force[w] = total[w];
@@ -256,6 +279,8 @@ void FixOedometer::contact_forces(bool tally_unbalanced)
     double mean_unbalanced = total[3 * NWALL + 2] > 0.0 ? total[3 * NWALL + 1] / total[3 * NWALL + 2] : 0.0;
     double mean_contact = contacts > 0.0 ? contact_force / contacts : 0.0;
     unbalanced_ratio = mean_contact > 0.0 ? mean_unbalanced / mean_contact : 1.0;
+    double mean_solid = contacts > 0.0 ? total[3 * NWALL + 3] / contacts : 0.0;
+    unbalanced_solid = mean_solid > 0.0 ? mean_unbalanced / mean_solid : 1.0;
   }
 }
 
@@ -291,6 +316,8 @@ double FixOedometer::compute_vector(int n)
   if (entry >= STRESS && entry < STRESS + NWALL) return stress(entry - STRESS);
   if (entry >= WATER_FORCE && entry < WATER_FORCE + NWALL) return water_load[entry - WATER_FORCE];
   if (entry == UNBALANCED) return unbalanced_ratio;
+  if (entry == UNBALANCED_SOLID) return unbalanced_solid;
+  if (entry == EQUILIBRIUM_CHECKS) return equilibrium_checks;
   if (entry == SERVO_ERROR) return servo_error();
   if (entry == CONTACTS) {
     double contacts = 0.0;

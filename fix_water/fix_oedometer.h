@@ -7,7 +7,14 @@
      fix ID group oedometer xlo X xhi X ylo Y yhi Y zlo Z zhi Z
          kn K [water rigid|series K_WALL] [gain A] [vmax V] [check_every N]
      fix_modify ID servo WALL STRESS_PA | fixed WALL | servo_tolerance REL | vmax V | gain A
+                   | equilibrium RATIO [reference contact|solid]
          (WALL = xlo xhi ylo yhi zlo zhi or all)
+
+   Equilibrium criterion, checked every check_every steps: the unbalanced-force ratio (mean
+   |net force| over the mean wall contact force, or over its solid part alone with reference
+   solid) below RATIO and every servoed wall within servo_tolerance. EQUILIBRIUM_CHECKS counts
+   the consecutive checks of the current run that meet it, so that a fix halt can ask for
+   several and not stop on one passing dip of an oscillation.
 
    With a fix water/pressure that names this fix (walls ID), each wall also carries the
    water load of the pore-pressure field (FixWaterPressure::wall_load): the wall forces and
@@ -67,6 +74,9 @@ class FixOedometer : public Fix {
   double k_solid;    // solid ball-wall contact stiffness
   double kn_wall;    // > 0: water in series with the wall (Eq 18); 0: rigid wall
   double gain, vmax, servo_tolerance;
+  double equilibrium_ratio;    // the criterion's unbalanced-force ratio
+  int solid_reference;         // the criterion reads UNBALANCED_SOLID, not UNBALANCED
+  int equilibrium_checks;      // consecutive checks meeting the criterion, this run
   int activated;
   int check_every;
   WaterProperty water;
@@ -75,7 +85,7 @@ class FixOedometer : public Fix {
   // reduced over ranks each step
   double force[NWALL], ksum[NWALL], ncontact[NWALL];    // contacts only
   double water_load[NWALL];                             // the field's load on each wall
-  double energy, unbalanced_ratio, speed_max;
+  double energy, unbalanced_ratio, unbalanced_solid, speed_max;
 
   void contact_forces(bool tally_unbalanced);
   bool wall_contact(int i, int w, const double *walls, double &gap, double &delta, double &kwc,
@@ -85,6 +95,7 @@ class FixOedometer : public Fix {
   double total_force(int w) const { return force[w] + water_load[w]; }
   double stress(int w) const { return total_force(w) / area(w, measured); }
   double servo_error() const;
+  bool meets_criterion() const;
   int wall_index(const char *) const;
 };
 

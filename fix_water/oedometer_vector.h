@@ -17,7 +17,9 @@ enum : int {
   CONTACTS = 21,       // number of ball-wall contacts
   SPEED = 22,          // largest servo wall speed (m/s)
   WATER_FORCE = 23,    // 6 water loads of fix water/pressure on the walls (N), in FORCE; 0 without it
-  SIZE = 28
+  UNBALANCED_SOLID = 29,      // mean |net force| / mean solid part of the wall contact force
+  EQUILIBRIUM_CHECKS = 30,    // consecutive checks of this run meeting the equilibrium criterion
+  SIZE = 30
 };
 }    // namespace OedometerVector
 }    // namespace LAMMPS_NS

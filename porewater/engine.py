@@ -145,6 +145,7 @@ class Engine:
             "force_n": block("FORCE"),
             "stress_pa": block("STRESS"),
             "unbalanced_ratio": v[VECTOR["UNBALANCED"]],
+            "unbalanced_ratio_solid": v[VECTOR["UNBALANCED_SOLID"]],
             "servo_error": v[VECTOR["SERVO_ERROR"]],
             "contacts": v[VECTOR["CONTACTS"]],
             "water_force_n": block("WATER_FORCE"),
@@ -178,6 +179,7 @@ class Engine:
         if not halted:
             raise EquilibriumError(
                 f"[{stage}] no equilibrium within {steps} steps: unbalanced-force ratio "
-                f"{state['unbalanced_ratio']:.3g}, servo error {state['servo_error']:.3g}; "
+                f"{state['unbalanced_ratio']:.3g} (of the solid wall force {state['unbalanced_ratio_solid']:.3g}), "
+                f"servo error {state['servo_error']:.3g}; "
                 "raise dem.max_steps or relax dem.unbalanced_ratio / dem.servo_tolerance")
         return steps

@@ -27,7 +27,8 @@ from .system import OedometerSystem
 
 PROTOCOL = 5  # raise when the generator changes: cached packings of another protocol are not reused
 # the packing equilibrates to its own criterion, so these DEM knobs do not shape it
-DEM_NOT_IN_PACKING = ("unbalanced_ratio", "servo_tolerance", "max_steps", "local_damping")
+DEM_NOT_IN_PACKING = ("unbalanced_ratio", "servo_tolerance", "max_steps", "local_damping", "consecutive_checks",
+                      "unbalanced_reference")
 FRICTION_TOLERANCE = 2e-3  # the search's tolerance on the compaction friction
 MIN_FRICTION = 0.01  # frictionless packings are floppy: the full dense one took > 200 000 steps
 COMPACTION_CRITERION = (1e-3, 2e-3)  # unbalanced ratio, servo tolerance: jammed, not polished
@@ -158,7 +159,7 @@ def _build_random(system: OedometerSystem, walls) -> tuple[float, int]:
     else:
         friction, _, trials = search_compaction_friction(compact, p.porosity_target, p.porosity_tolerance,
                                                          MIN_FRICTION, system.scene.contact.friction)
-    system.set_equilibrium_criterion(system.scene.dem.unbalanced_ratio, system.scene.dem.servo_tolerance)
+    system.set_equilibrium_criterion()  # the scene's
     return friction, trials
 
 

@@ -373,6 +373,11 @@ class Dem(_Section):
                                  "this", gt=0)
     servo_gain: float = key(0.5, "PFC servo factor a in G = a A / (k_c N_c dt)", gt=0, le=1)
     check_every: int = key(25, "steps between equilibrium checks (and unbalanced-force tallies)", ge=1)
+    consecutive_checks: int = key(1, "equilibrium: consecutive checks that must meet the criterion, so that "
+                                  "a passing dip of an oscillation does not end a stage", ge=1)
+    unbalanced_reference: Literal["contact", "solid"] = key(
+        "contact", "equilibrium: the unbalanced force over the mean wall contact force (solid + water "
+        "springs), or over its solid part alone (stages.csv's unbalanced_ratio is the contact one either way)")
     max_steps: int = key(200_000, "most DEM steps of one equilibration; more is an error naming the stage",
                          ge=1)
     neighbor_skin_fraction: float = key(0.1, "neighbour-list skin as a fraction of the radius", gt=0)

@@ -125,11 +125,10 @@ class OedometerSystem:
         self._apply_band_exclusion()
         e.fragment("walls", **dict(zip(WALLS, walls)), kn_contact=self.stiffness.ball_wall_n_m,
                    wall_water=self.stiffness.wall_water_option(), gain=s.dem.servo_gain,
-                   vmax=1e-3 * self.radius_m / self.timestep(0.0),
-                   servo_tolerance=s.dem.servo_tolerance, check_every=s.dem.check_every)
+                   vmax=1e-3 * self.radius_m / self.timestep(0.0), check_every=s.dem.check_every)
         e.fragment("integrate", damping=s.dem.local_damping)
-        e.fragment("equilibrium_criterion", unbalanced_ratio=s.dem.unbalanced_ratio,
-                   servo_tolerance=s.dem.servo_tolerance)
+        self._criterion_fragment(s.dem.unbalanced_ratio, s.dem.servo_tolerance, s.dem.consecutive_checks,
+                                 s.dem.unbalanced_reference)
         e.fragment("equilibrium", check_every=s.dem.check_every)
         if s.output.dump and self.contact_network:
             e.command("compute contacts all contact/local")  # the contact network of the dumps
@@ -139,10 +138,22 @@ class OedometerSystem:
                 e.fragment("layers")
         self.set_timestep()
 
-    def set_equilibrium_criterion(self, unbalanced_ratio: float, servo_tolerance: float) -> None:
+    def set_equilibrium_criterion(self, unbalanced_ratio: float | None = None,
+                                  servo_tolerance: float | None = None) -> None:
+        """The packing's own criterion (one check, wall contact force), or with no arguments
+        the scene's (dem.unbalanced_ratio, servo_tolerance, consecutive_checks, unbalanced_reference)."""
+        d = self.scene.dem
         self.engine.command("variable equilibrium delete")
+        if unbalanced_ratio is None:
+            self._criterion_fragment(d.unbalanced_ratio, d.servo_tolerance, d.consecutive_checks,
+                                     d.unbalanced_reference)
+        else:
+            self._criterion_fragment(unbalanced_ratio, servo_tolerance, 1, "contact")
+
+    def _criterion_fragment(self, unbalanced_ratio, servo_tolerance, consecutive_checks, reference) -> None:
         self.engine.fragment("equilibrium_criterion", unbalanced_ratio=unbalanced_ratio,
-                             servo_tolerance=servo_tolerance)
+                             servo_tolerance=servo_tolerance, consecutive_checks=consecutive_checks,
+                             reference=reference)
 
     # --- checkpoints --------------------------------------------------------------------
     def checkpoint(self, name: str) -> None:

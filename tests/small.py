@@ -43,8 +43,16 @@ def styles(e: Engine, walls=(-0.01, 0.01, -0.01, 0.01, -0.01, 0.01), wall_water=
         e.fragment("pressure", layers=pressure_layers)
     xlo, xhi, ylo, yhi, zlo, zhi = walls
     e.fragment("walls", xlo=xlo, xhi=xhi, ylo=ylo, yhi=yhi, zlo=zlo, zhi=zhi, kn_contact=K_BALL * K_WALL / (K_BALL + K_WALL),
-               wall_water=wall_option(wall_water), gain=0.5, vmax=0.1, servo_tolerance=1e-4, check_every=25)
+               wall_water=wall_option(wall_water), gain=0.5, vmax=0.1, check_every=25)
     e.command("fix integrate all nve/sphere", "timestep 1e-7")
+
+
+def criterion(e: Engine, unbalanced_ratio: float, servo_tolerance: float, consecutive_checks: int = 1,
+              reference: str = "contact", check_every: int = 25) -> None:
+    """The equilibrium criterion and the fix halt that watches it (docs/plugin.md: fix oedometer)."""
+    e.fragment("equilibrium_criterion", unbalanced_ratio=unbalanced_ratio, servo_tolerance=servo_tolerance,
+               consecutive_checks=consecutive_checks, reference=reference)
+    e.fragment("equilibrium", check_every=check_every)
 
 
 def wall_option(wall_water: str) -> str:

@@ -18,7 +18,8 @@ WALLS_M = (-0.01, 0.011, -0.012, 0.013, -0.01, 0.014)
 
 def test_layout_blocks_tile_the_vector():
     blocks = [("POSITION", 6), ("FORCE", 6), ("STRESS", 6), ("UNBALANCED", 1), ("SERVO_ERROR", 1),
-              ("CONTACTS", 1), ("SPEED", 1), ("WATER_FORCE", 6)]
+              ("CONTACTS", 1), ("SPEED", 1), ("WATER_FORCE", 6),
+              ("UNBALANCED_SOLID", 1), ("EQUILIBRIUM_CHECKS", 1)]
     entries = sorted(i for name, n in blocks for i in range(VECTOR[name], VECTOR[name] + n))
     assert entries == list(range(1, VECTOR["SIZE"] + 1))  # every entry once, none left over
 

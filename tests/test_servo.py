@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from reference import jittered_packing
-from small import K_BALL, K_WALL, RADIUS, system
+from small import K_BALL, K_WALL, RADIUS, criterion, system
 
 K_BW = K_BALL * K_WALL / (K_BALL + K_WALL)
 
@@ -16,8 +16,7 @@ def test_servo_reaches_target_and_fixed_wall_stays():
     walls = (0.0, span + 0.05 * RADIUS, 0.0, span + 0.05 * RADIUS, 0.0, span + 0.05 * RADIUS)
     e = system(x, walls=walls, box=0.03)
     e.fragment("integrate", damping=0.7)
-    e.fragment("equilibrium_criterion", unbalanced_ratio=1e-4, servo_tolerance=1e-4)
-    e.fragment("equilibrium", check_every=25)
+    criterion(e, 1e-4, 1e-4)
     target = 2e4
     e.command(f"fix_modify walls servo all {target}", "fix_modify walls fixed zlo", "timestep 2e-6")
     steps = e.run_to_equilibrium("servo test", 100000)
@@ -53,10 +52,9 @@ def test_density_scaling_never_scales_gravity():
     e.fragment("gravity", gravity_m_s2=9.8, density_kg_m3=DENSITY)
     e.command("unfix walls")  # keep the fix order: gravity, walls, damping
     e.fragment("walls", xlo=0.0, xhi=span, ylo=0.0, yhi=span, zlo=0.0, zhi=span, kn_contact=K_BW,
-               wall_water="rigid", gain=0.5, vmax=0.1, servo_tolerance=1e-5, check_every=25)
+               wall_water="rigid", gain=0.5, vmax=0.1, check_every=25)
     e.fragment("integrate", damping=0.7)
-    e.fragment("equilibrium_criterion", unbalanced_ratio=1e-6, servo_tolerance=1e-5)
-    e.fragment("equilibrium", check_every=25)
+    criterion(e, 1e-6, 1e-5)
     e.atoms("rmass")[:] *= np.linspace(1, 50, len(x))[e.atoms("id") - 1]  # scaled masses
     e.command("fix_modify walls servo zhi 1e4", "timestep 1e-6")
     e.run_to_equilibrium("gravity test", 200000)
@@ -73,8 +71,7 @@ def test_step_cap_raises_naming_the_stage():
     e = system(jittered_packing(n_side, RADIUS, spacing_ratio=1.02, seed=5), box=0.03,
                walls=(0.0, span, 0.0, span, 0.0, span))
     e.fragment("integrate", damping=0.7)
-    e.fragment("equilibrium_criterion", unbalanced_ratio=1e-4, servo_tolerance=1e-4)
-    e.fragment("equilibrium", check_every=25)
+    criterion(e, 1e-4, 1e-4)
     e.command("fix_modify walls servo all 2e4", "timestep 2e-6")
     with pytest.raises(EquilibriumError, match=r"\[my stage\] no equilibrium within 50 steps"):
         e.run_to_equilibrium("my stage", 50)
@@ -86,8 +83,7 @@ def test_blow_up_stops_with_a_clear_message():
     n_side = 3
     span = n_side * 2 * RADIUS * 0.995
     e = system(jittered_packing(n_side, RADIUS, seed=5), box=0.01, walls=(0.0, span, 0.0, span, 0.0, span))
-    e.fragment("equilibrium_criterion", unbalanced_ratio=1e-4, servo_tolerance=1e-4)
-    e.fragment("equilibrium", check_every=25)
+    criterion(e, 1e-4, 1e-4)
     e.command("fix_modify walls servo all 2e4", "timestep 2e-4")  # 100 x the stable step
     with pytest.raises(InstabilityError, match=r"\[blow-up\] .*(left the box|non-finite)"):
         e.run_to_equilibrium("blow-up", 20000)

@@ -76,15 +76,14 @@ def test_water_stiffness_jump_by_1e3_ends_on_the_closed_form():
     of its K_w (the water springs are elastic from activation, so the state has no memory)."""
     from porewater.contacts import critical_timestep
     from postproc.chain import Chain
-    from small import K_BALL, K_WALL, MASS, RADIUS, set_by_id, system
+    from small import K_BALL, K_WALL, MASS, RADIUS, criterion, set_by_id, system
 
     d, rows, tol = 2 * RADIUS, 4, 1e-6
     grid = np.stack(np.meshgrid(np.arange(2), np.arange(2), np.arange(rows), indexing="ij"), -1).reshape(-1, 3)
     walls = (0.0, 2 * d, 0.0, 2 * d, 0.0, rows * d)
     e = system((grid + 0.5) * d, walls=walls, box=0.03, friction=0.0)
     e.fragment("integrate", damping=0.7)
-    e.fragment("equilibrium_criterion", unbalanced_ratio=1e-7, servo_tolerance=tol)
-    e.fragment("equilibrium", check_every=25)
+    criterion(e, 1e-7, tol)
     seat, increment = 1e4, 1e5
     e.command("fix_modify walls fixed all", f"fix_modify walls servo zhi {seat}", f"fix_modify walls servo_tolerance {tol}")
     e.run_to_equilibrium("seat", 200000)

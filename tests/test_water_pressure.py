@@ -12,7 +12,7 @@ import pytest
 
 from porewater.engine import VECTOR, Engine, EngineError
 from reference import jittered_packing, pressure_field
-from small import K_BALL, K_WALL, RADIUS, styles, system
+from small import K_BALL, K_WALL, RADIUS, criterion, styles, system
 
 HERE = Path(__file__).resolve().parent
 MPIRUN = Path(sys.executable).parent / "mpirun"
@@ -133,8 +133,7 @@ def lattice_column(shape, layers, pressures):
     e = system((grid + 0.5) * d, walls=(0.0, nx * d, 0.0, ny * d, 0.0, nz * d), friction=0.0, box=0.03,
                pressure_layers=layers)
     e.fragment("integrate", damping=0.7)
-    e.fragment("equilibrium_criterion", unbalanced_ratio=1e-11, servo_tolerance=1e-11)
-    e.fragment("equilibrium", check_every=25)
+    criterion(e, 1e-11, 1e-11)
     e.command(f"fix_modify walls servo all {SEAT}", "fix_modify walls fixed zlo", "fix_modify walls vmax 0.01",
               "timestep 5e-6")
     e.run_to_equilibrium("seat", 100000)
