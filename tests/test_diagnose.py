@@ -12,7 +12,6 @@ import pandas as pd
 import pytest
 
 from porewater import diagnose as dg
-from porewater.records import Undrained
 from porewater.scene import DECKS, load_scene
 from small import K_BALL, RADIUS, forces, system
 from test_mini_loose import terzaghi_u

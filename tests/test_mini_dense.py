@@ -10,7 +10,6 @@ import pandas as pd
 import pytest
 
 from porewater.scene import DECKS, load_scene
-from postproc import porosity as porosity_mod
 from test_mini_loose import terzaghi_u
 
 pytestmark = pytest.mark.slow  # end-to-end runs (make test-fast leaves them out)

@@ -1,7 +1,6 @@
 """A user's own sample: polydisperse radii (every per-particle formula with each particle's own
 radius, checked against numpy) and packings from a LAMMPS data file (read, checked and refused
 with the reason), end to end on a few hundred spheres."""
-import json
 import math
 import os
 import subprocess

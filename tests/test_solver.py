@@ -67,6 +67,7 @@ def test_cap_is_respected():
     alpha = targets(0.5)
     sol = solve_broyden(evaluate, alpha, alpha, None, 1e-9, 1e-12, 7, 100)
     assert len(calls) <= 8  # cap plus at most one re-evaluation of the best state
+    assert sol.iterations <= 7
 
 
 def test_bisection_converges_on_uniform_problem():
