@@ -15,7 +15,6 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # one core: no idle BLAS thr
 import argparse
 import json
 import math
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -23,11 +22,10 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial import cKDTree
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-
-from porewater.engine import WALLS, Engine, EquilibriumError, critical_timestep  # noqa: E402
-from porewater.sphere_packing import UnreachablePorosity, pack_spheres, write_lammps_data  # noqa: E402
-from postproc.porosity import box_volume, core_porosity, porosity  # noqa: E402
+from porewater.contacts import critical_timestep
+from porewater.engine import WALLS, Engine, EquilibriumError
+from porewater.sphere_packing import UnreachablePorosity, pack_spheres, write_lammps_data
+from postproc.porosity import box_volume, core_porosity, porosity
 
 RADIUS, DENSITY = 1.5e-3, 2650.0
 K_BALL, K_WALL, FRICTION = 3.0e5, 1.5e6, 0.5
@@ -69,11 +67,11 @@ class Seat:
         self.dt = SAFETY * critical_timestep(mass, kn, K_BALL * K_WALL / (K_BALL + K_WALL), kn)
         e.fragment("water_properties")
         e.fragment("contacts", water_state="", kn_contact=kn, kt_contact=kn, friction=FRICTION, skin_m=0.1 * RADIUS)
-        e.fragment("walls", **dict(zip(WALLS, walls)), kn_ball=K_BALL, kn_wall=K_WALL, wall_water="rigid", gain=0.5,
-                   vmax=1e-3 * RADIUS / self.dt, check_every=CHECK_EVERY)
+        e.fragment("walls", **dict(zip(WALLS, walls)), kn_contact=K_BALL * K_WALL / (K_BALL + K_WALL),
+                   wall_water="rigid", gain=0.5, vmax=1e-3 * RADIUS / self.dt, check_every=CHECK_EVERY)
         e.fragment("integrate", damping=DAMPING)
         e.fragment("equilibrium_criterion", unbalanced_ratio=UNBALANCED, servo_tolerance=SERVO_TOLERANCE,
-               consecutive_checks=1, reference="contact")
+                   consecutive_checks=1, reference="contact")
         e.fragment("equilibrium", check_every=CHECK_EVERY)
         e.fragment("measures")
         e.command(f"timestep {self.dt!r}")

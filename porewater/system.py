@@ -127,8 +127,7 @@ class OedometerSystem:
                    wall_water=self.stiffness.wall_water_option(), gain=s.dem.servo_gain,
                    vmax=1e-3 * self.radius_m / self.timestep(0.0), check_every=s.dem.check_every)
         e.fragment("integrate", damping=s.dem.local_damping)
-        self._criterion_fragment(s.dem.unbalanced_ratio, s.dem.servo_tolerance, s.dem.consecutive_checks,
-                                 s.dem.unbalanced_reference)
+        self._criterion_fragment()
         e.fragment("equilibrium", check_every=s.dem.check_every)
         if s.output.dump and self.contact_network:
             e.command("compute contacts all contact/local")  # the contact network of the dumps
@@ -142,18 +141,17 @@ class OedometerSystem:
                                   servo_tolerance: float | None = None) -> None:
         """The packing's own criterion (one check, wall contact force), or with no arguments
         the scene's (dem.unbalanced_ratio, servo_tolerance, consecutive_checks, unbalanced_reference)."""
-        d = self.scene.dem
         self.engine.command("variable equilibrium delete")
-        if unbalanced_ratio is None:
-            self._criterion_fragment(d.unbalanced_ratio, d.servo_tolerance, d.consecutive_checks,
-                                     d.unbalanced_reference)
-        else:
-            self._criterion_fragment(unbalanced_ratio, servo_tolerance, 1, "contact")
+        self._criterion_fragment(unbalanced_ratio, servo_tolerance)
 
-    def _criterion_fragment(self, unbalanced_ratio, servo_tolerance, consecutive_checks, reference) -> None:
-        self.engine.fragment("equilibrium_criterion", unbalanced_ratio=unbalanced_ratio,
-                             servo_tolerance=servo_tolerance, consecutive_checks=consecutive_checks,
-                             reference=reference)
+    def _criterion_fragment(self, unbalanced_ratio: float | None = None, servo_tolerance: float | None = None) -> None:
+        d = self.scene.dem
+        if unbalanced_ratio is None:
+            criterion = (d.unbalanced_ratio, d.servo_tolerance, d.consecutive_checks, d.unbalanced_reference)
+        else:
+            criterion = (unbalanced_ratio, servo_tolerance, 1, "contact")
+        self.engine.fragment("equilibrium_criterion", **dict(zip(
+            ("unbalanced_ratio", "servo_tolerance", "consecutive_checks", "reference"), criterion)))
 
     # --- checkpoints --------------------------------------------------------------------
     def checkpoint(self, name: str) -> None:

@@ -7,12 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-
-from sliding import TIMESTEP, WALLS, sliding_packing  # noqa: E402
-from small import styles  # noqa: E402
-from porewater.engine import Engine, finalize_mpi  # noqa: E402
+from porewater.engine import Engine, finalize_mpi
+from sliding import TIMESTEP, WALLS, sliding_packing  # tests/ is the script's own folder
+from small import styles
 
 CHUNKS, CHUNK = 6, 500
 out = Path(sys.argv[1])

@@ -7,12 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-
-from reference import jittered_packing  # noqa: E402
-from small import RADIUS, system  # noqa: E402
-from porewater.engine import VECTOR, finalize_mpi  # noqa: E402
+from reference import jittered_packing
+from small import RADIUS, system
+from porewater.engine import VECTOR, finalize_mpi
 
 out, newton = sys.argv[1], sys.argv[2]
 N_SIDE, LAYERS = 5, 5
