@@ -45,6 +45,9 @@ REGULARIZATION = 0.01  # Tikhonov damping, relative to the Jacobian's largest si
 BETA_MIN = 1e-8  # log(beta) needs a floor; K_w(1e-8) is dry for any practical K_w0
 FD_STEP = 0.1  # in log(beta)
 BRACKET_MIN = 1e-6  # bisection: a bracket this narrow holds no better beta
+# the polish's weight on the layers' summed u/u0 error, beside the layers' own errors: with the
+# targets out of reach, it holds the mean pore pressure (so the settlement) nearly as a constraint
+MEAN_WEIGHT = 10.0
 
 
 def warm_start(previous: LayerSolution, alpha, floor: float) -> np.ndarray:
@@ -72,9 +75,11 @@ def solve_broyden(evaluate: Callable[[np.ndarray], np.ndarray], alpha, beta_star
     large, absolute below the floor, and far more linear in log(beta) than u in beta.
 
     Targets can be out of reach (one particle row per layer, early times: docs/method.md s.3).
-    When the residual stalls, the solve switches once to the plain |u/u0 - alpha| residual,
-    on a Jacobian measured anew, and polishes: that fit keeps the mean pore pressure, so the
-    settlement, closest to Terzaghi; a second stall ends the stage (best_attainable)."""
+    When the residual stalls, the solve switches once to the plain u/u0 - alpha residual, with
+    one more row, MEAN_WEIGHT times the summed error, on a Jacobian measured anew, and polishes:
+    the fit holds the layers' mean pore pressure, so the settlement, at Terzaghi's while it
+    spreads the error the targets leave over the layers (a bound, beta <= 1, keeps a plain least
+    squares from holding the mean); a second stall ends the stage (best_attainable)."""
     alpha = np.asarray(alpha, float)
     n_eval = 0
     last = None  # the beta the DEM holds now
@@ -121,12 +126,15 @@ def solve_broyden(evaluate: Callable[[np.ndarray], np.ndarray], alpha, beta_star
                 break
             # switch to the plain residual on a Jacobian measured where the fit stands
             polish, stall = True, 0
-            residual = lambda v: v - alpha  # noqa: E731
+            residual = lambda v: np.append(v - alpha, MEAN_WEIGHT * np.sum(v - alpha))  # noqa: E731
             if not np.array_equal(x, fd_at):
                 jac, fd_at = fd_jacobian(x, u), x.copy()
             history.append(float(np.linalg.norm(residual(u))))
         # Jacobian of the residual in use; log residual: d log(u+f) = du / (u + f)
-        j = jac * (np.maximum(u, 0.0) + floor)[:, None] if polish else jac
+        j = jac
+        if polish:
+            j = jac * (np.maximum(u, 0.0) + floor)[:, None]
+            j = np.vstack([j, MEAN_WEIGHT * j.sum(axis=0)])
         step = _damped_step(j, -residual(u), x)
         if np.max(np.abs(step)) < 1e-9:
             break

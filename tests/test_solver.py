@@ -5,7 +5,7 @@ import pytest
 
 from postproc import terzaghi
 from postproc.chain import Chain, row_layers
-from porewater.solver import solve_bisection, solve_broyden, stiffness_from_beta
+from porewater.solver import MEAN_WEIGHT, solve_bisection, solve_broyden, stiffness_from_beta
 
 KB = 1.4e5
 KW0 = 600 * KB
@@ -59,7 +59,27 @@ def test_early_targets_are_flagged_not_looped():
     assert "best_attainable" in sol.stop
     assert sol.iterations < 30  # the stall test, not the cap, stopped it
     first = evaluate(alpha)
-    assert np.linalg.norm(sol.u_ratio - alpha) < np.linalg.norm(first - alpha)  # kept the best
+    # kept the best, by the polish's own measure: the layers' errors and their summed error
+    polish = lambda u: np.linalg.norm(np.append(u - alpha, MEAN_WEIGHT * np.sum(u - alpha)))  # noqa: E731
+    assert polish(sol.u_ratio) < polish(first)
+
+
+@pytest.mark.parametrize("tv", [0.005, 0.01, 0.03])
+def test_unattainable_targets_keep_the_mean_pore_pressure(tv):
+    """Out of reach, the polish holds the layers' mean u/u0 at the targets' mean (so the
+    settlement at Terzaghi's), which a plain bounded least squares does not: scipy's, on the
+    same closed form, misses the mean by 1e-2 and no layer by less."""
+    from scipy.optimize import least_squares
+
+    evaluate, targets, _ = make_problem()
+    alpha = targets(tv)
+    sol = solve_broyden(evaluate, alpha, alpha, None, 0.005, 5e-4, 200, 8)
+    assert "best_attainable" in sol.stop
+    plain = least_squares(lambda x: evaluate(np.exp(x)) - alpha, np.log(alpha), bounds=(np.log(1e-8), 0.0))
+    u_plain = evaluate(np.exp(plain.x))
+    assert abs(np.mean(u_plain - alpha)) > 2e-3  # the bound keeps the plain fit off the mean
+    assert abs(np.mean(sol.u_ratio - alpha)) < 5e-4
+    assert np.max(np.abs(sol.u_ratio - alpha)) <= np.max(np.abs(u_plain - alpha)) + 1e-9
 
 
 def test_cap_is_respected():
