@@ -23,7 +23,7 @@ from porewater.scene import load_scene
 def stage_steps(scene, out: Path) -> pd.DataFrame:
     run_scene(scene, out, force=True)
     stages = pd.read_csv(out / "stages.csv")
-    return stages[["stage", "T_v" if "T_v" in stages else "time_factor", "iterations", "dem_steps"]]
+    return stages[["stage", "time_factor", "iterations", "dem_steps"]]
 
 
 def main() -> int:

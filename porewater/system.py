@@ -146,12 +146,12 @@ class OedometerSystem:
 
     def _criterion_fragment(self, unbalanced_ratio: float | None = None, servo_tolerance: float | None = None) -> None:
         d = self.scene.dem
+        checks, reference = 1, "contact"
         if unbalanced_ratio is None:
-            criterion = (d.unbalanced_ratio, d.servo_tolerance, d.consecutive_checks, d.unbalanced_reference)
-        else:
-            criterion = (unbalanced_ratio, servo_tolerance, 1, "contact")
-        self.engine.fragment("equilibrium_criterion", **dict(zip(
-            ("unbalanced_ratio", "servo_tolerance", "consecutive_checks", "reference"), criterion)))
+            unbalanced_ratio, servo_tolerance = d.unbalanced_ratio, d.servo_tolerance
+            checks, reference = d.consecutive_checks, d.unbalanced_reference
+        self.engine.fragment("equilibrium_criterion", unbalanced_ratio=unbalanced_ratio,
+                             servo_tolerance=servo_tolerance, consecutive_checks=checks, reference=reference)
 
     # --- checkpoints --------------------------------------------------------------------
     def checkpoint(self, name: str) -> None:

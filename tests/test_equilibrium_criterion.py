@@ -29,6 +29,14 @@ def servoed_packing(tmp_path, unbalanced_ratio, consecutive_checks, reference="c
     return e, record
 
 
+def load_wet(e):
+    """The water on at 10 K_ball, the top wall servoed to 6e4 Pa: water springs share the load."""
+    e.command("activate_water")
+    e.atoms("d_kw")[:] = 10 * K_BALL
+    e.command("fix_modify walls servo zhi 6e4")
+    return e.run_to_equilibrium("wet", 100_000)
+
+
 def checks(e, record):
     e.command("unfix record")  # flushes the file
     rows = np.loadtxt(record)
@@ -58,10 +66,7 @@ def test_solid_reference_is_the_contact_ratio_over_the_solid_share(tmp_path):
     dry = e.walls()
     solid = e.lmp.numpy.extract_fix("walls", 0, 1, VECTOR["UNBALANCED_SOLID"] - 1)
     assert solid == pytest.approx(dry["unbalanced_ratio"], rel=1e-12)  # dry: all solid
-    e.command("activate_water")
-    e.atoms("d_kw")[:] = 10 * K_BALL
-    e.command("fix_modify walls servo zhi 6e4")
-    e.run_to_equilibrium("wet", 100_000)
+    load_wet(e)
     w = e.walls()
     x = e.gather("x", 3)
     fsolid = 0.0
@@ -78,10 +83,7 @@ def test_solid_reference_is_the_contact_ratio_over_the_solid_share(tmp_path):
 def test_solid_reference_is_what_the_criterion_reads(tmp_path):
     e, record = servoed_packing(tmp_path, 1e-3, 1, reference="solid")
     dry_end = e.run_to_equilibrium("dry", 100_000)
-    e.command("activate_water")
-    e.atoms("d_kw")[:] = 10 * K_BALL
-    e.command("fix_modify walls servo zhi 6e4")
-    e.run_to_equilibrium("wet", 100_000)
+    load_wet(e)
     rows = checks(e, record)
     wet = rows[rows[:, 0] > dry_end]
     servo_ok = wet[:, 3] < 1e-3
