@@ -22,7 +22,7 @@ add_library(fixwaterplugin MODULE
   plugin.cpp water_property.cpp pair_water.cpp fix_oedometer.cpp fix_water_pressure.cpp
   compute_water_stress_atom.cpp activate_water.cpp adopt_contact_history.cpp
   water_pair.cpp pair_gran_hooke_history_water.cpp fix_contact_history.cpp compute_contact_local.cpp
-  fix_equilibrium_check.cpp fix_weight.cpp)
+  fix_equilibrium_check.cpp fix_weight.cpp fix_water_field.cpp)
 target_include_directories(fixwaterplugin PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
 # "2025.7.22.4" (a LAMMPS package version: year.month.day.update) -> "22 Jul 2025" (LAMMPS_VERSION,

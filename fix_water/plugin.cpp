@@ -8,6 +8,7 @@
 #include "fix_contact_history.h"
 #include "fix_equilibrium_check.h"
 #include "fix_oedometer.h"
+#include "fix_water_field.h"
 #include "fix_water_pressure.h"
 #include "fix_weight.h"
 #include "pair_gran_hooke_history_water.h"
@@ -26,6 +27,7 @@ static Fix *fix_water_pressure_creator(LAMMPS *lmp, int narg, char **arg)
 {
   return new FixWaterPressure(lmp, narg, arg);
 }
+static Fix *fix_water_field_creator(LAMMPS *lmp, int narg, char **arg) { return new FixWaterField(lmp, narg, arg); }
 static Fix *fix_equilibrium_check_creator(LAMMPS *lmp, int narg, char **arg)
 {
   return new FixEquilibriumCheck(lmp, narg, arg);
@@ -75,6 +77,11 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   plugin.name = "water/pressure";
   plugin.info = "layered pore-pressure field: interface body forces and wall loads";
   plugin.creator.v2 = (lammpsplugin_factory2 *) &fix_water_pressure_creator;
+  (*register_plugin)(&plugin, lmp);
+
+  plugin.name = "water/field";
+  plugin.info = "pore-pressure field on a grid: nodal pressures, grain forces, nodal volume changes, wall loads";
+  plugin.creator.v2 = (lammpsplugin_factory2 *) &fix_water_field_creator;
   (*register_plugin)(&plugin, lmp);
 
   plugin.name = "equilibrium/check";

@@ -57,6 +57,7 @@ from scipy.interpolate import BSpline
 from scipy.sparse.linalg import lsqr
 
 FACES = ("xlo", "xhi", "ylo", "yhi", "zlo", "zhi")
+CUBE_HALF = 0.5 * (4 * np.pi / 3) ** (1 / 3)  # half the side of the cube of a sphere's volume, over its radius
 
 
 @dataclass(frozen=True)
@@ -205,6 +206,43 @@ class Grid:
             out.append((pick @ values).tocsr())
         return out
 
+    def cube_averaged_gradient(self, centres_m, radii_m) -> list:
+        """The gradient averaged over the cube of each grain's volume centred on it (side
+        (4 pi / 3)^(1/3) r): per axis the mean of B_j' over [x - h, x + h], (B_j(x + h) - B_j(x - h)) /
+        2h, times the other axes' means of B_j, (I_j(x + h) - I_j(x - h)) / 2h with I_j = int B_j
+        (scipy's BSpline.antiderivative); N constant outside the box. Exact for the tensor product
+        (what fix water/field's `average yes` computes)."""
+        c = np.atleast_2d(np.asarray(centres_m, dtype=float))
+        half = CUBE_HALF * np.broadcast_to(np.asarray(radii_m, dtype=float), (len(c),))
+        frac = (c - self.lo_m) / self.lengths_m
+        means, slopes = [], []
+        for d in range(3):
+            nf, t, p = self.functions[d], self.knots(d), self.degree
+            spline = BSpline(t, np.eye(nf), p, extrapolate=False)
+            anti = spline.antiderivative()
+            end = np.zeros(nf)
+            end[-1] = 1.0
+            start = np.zeros(nf)
+            start[0] = 1.0
+            h = half / self.lengths_m[d]
+
+            def value(u):
+                return spline(np.clip(u, 0.0, 1.0))
+
+            def integral(u):
+                inside = anti(np.clip(u, 0.0, 1.0)) - anti(0.0)
+                return inside + np.minimum(u, 0.0)[:, None] * start + np.maximum(u - 1.0, 0.0)[:, None] * end
+
+            u = frac[:, d]
+            means.append((integral(u + h) - integral(u - h)) / (2 * h)[:, None])
+            slopes.append((value(u + h) - value(u - h)) / (2 * half)[:, None])  # d/dx: over the width in metres
+        out = []
+        for d in range(3):
+            parts = [slopes[e] if e == d else means[e] for e in range(3)]
+            full = np.einsum("pa,pb,pc->pabc", *parts).reshape(len(c), -1)
+            out.append(sp.csr_matrix(full))
+        return out
+
     def face_matrix(self) -> sp.csr_matrix:
         """Phi (6 x nodes): Phi_fi = int_f N_i dA, faces in FACES order."""
         ints = self.function_integrals_frac
@@ -232,12 +270,17 @@ def grain_weights(grain_volumes_m3, box_volume_m3: float) -> np.ndarray:
     return v * box_volume_m3 / v.sum()
 
 
-def force_operator(grid: Grid, positions_m, weights_m3, radii_m=None, **rule) -> sp.csr_matrix:
+def force_operator(grid: Grid, positions_m, weights_m3, radii_m=None, extent: str = "sphere", **rule) -> sp.csr_matrix:
     """G (3 n_g x nodes): F_g = -w_g sum_i p_i grad N_i(x_g), row 3 g + d the d component.
-    With radii, the gradient averaged over each grain's sphere (Grid.sphere_averaged_gradient)."""
+    With radii, the gradient averaged over each grain's sphere (Grid.sphere_averaged_gradient) or,
+    extent "cube", over the cube of its volume (Grid.cube_averaged_gradient)."""
     w = np.asarray(weights_m3, dtype=float)
-    grads = grid.gradient(positions_m) if radii_m is None else grid.sphere_averaged_gradient(positions_m, radii_m,
-                                                                                             **rule)
+    if radii_m is None:
+        grads = grid.gradient(positions_m)
+    elif extent == "cube":
+        grads = grid.cube_averaged_gradient(positions_m, radii_m)
+    else:
+        grads = grid.sphere_averaged_gradient(positions_m, radii_m, **rule)
     parts = [sp.diags(-w) @ g for g in grads]  # (n_g x nodes) each
     # interleave the components: row 3 g + d
     stacked = sp.vstack(parts).tocsr()

@@ -1,0 +1,348 @@
+#include "fix_water_field.h"
+
+#include "atom.h"
+#include "comm.h"
+#include "error.h"
+#include "field_vector.h"
+#include "fix_oedometer.h"
+#include "modify.h"
+#include "update.h"
+
+#include <cmath>
+#include <cstring>
+#include <mpi.h>
+
+using namespace LAMMPS_NS;
+using namespace FixConst;
+
+static const char *face_names[6] = {"xlo", "xhi", "ylo", "yhi", "zlo", "zhi"};
+static constexpr double PI = 3.14159265358979323846;
+// half the side of the cube of a sphere's volume, over its radius: (4 pi / 3)^(1/3) / 2
+static const double CUBE_HALF = 0.5 * std::cbrt(4.0 * PI / 3.0);
+
+FixWaterField::FixWaterField(LAMMPS *lmp, int narg, char **arg) :
+    Fix(lmp, narg, arg), id_walls(nullptr), walls(nullptr), nnode(0), average(1), grain_volume_sum(0.0),
+    grains(0.0), have_previous(false)
+{
+  int cells[3] = {0, 0, 0}, degree = 1;
+  for (int f = 0; f < 6; f++) inset[f] = face_load[f] = 0.0;
+  int iarg = 3;
+  while (iarg < narg) {
+    if (iarg + 1 >= narg) error->all(FLERR, "fix water/field: keyword {} needs a value", arg[iarg]);
+    if (strcmp(arg[iarg], "walls") == 0) {
+      delete[] id_walls;
+      id_walls = utils::strdup(arg[iarg + 1]);
+      iarg += 2;
+    } else if (strcmp(arg[iarg], "cells") == 0) {
+      if (iarg + 3 >= narg) error->all(FLERR, "fix water/field: cells needs NX NY NZ");
+      for (int d = 0; d < 3; d++) cells[d] = utils::inumeric(FLERR, arg[iarg + 1 + d], false, lmp);
+      iarg += 4;
+    } else if (strcmp(arg[iarg], "degree") == 0) {
+      degree = utils::inumeric(FLERR, arg[iarg + 1], false, lmp);
+      iarg += 2;
+    } else if (strcmp(arg[iarg], "average") == 0) {
+      average = utils::logical(FLERR, arg[iarg + 1], false, lmp);
+      iarg += 2;
+    } else if (strcmp(arg[iarg], "inset") == 0) {
+      if (iarg + 2 >= narg) error->all(FLERR, "fix water/field: inset needs FACE R");
+      int f = -1;
+      for (int k = 0; k < 6; k++)
+        if (strcmp(arg[iarg + 1], face_names[k]) == 0) f = k;
+      if (f < 0) error->all(FLERR, "fix water/field: inset face {} is not one of xlo xhi ylo yhi zlo zhi", arg[iarg + 1]);
+      inset[f] = utils::numeric(FLERR, arg[iarg + 2], false, lmp);
+      if (!(inset[f] >= 0.0)) error->all(FLERR, "fix water/field: inset {} must be >= 0", arg[iarg + 1]);
+      iarg += 3;
+    } else {
+      error->all(FLERR, "fix water/field: unknown keyword {}", arg[iarg]);
+    }
+  }
+  if (!id_walls) error->all(FLERR, "fix water/field: walls WALLS_ID (the fix oedometer) must be given");
+  if (cells[0] < 1 || cells[1] < 1 || cells[2] < 1)
+    error->all(FLERR, "fix water/field: cells NX NY NZ must be given, each >= 1");
+  if (degree != 1 && degree != 2) error->all(FLERR, "fix water/field: degree must be 1 (Q1) or 2 (quadratic)");
+  nnode = 1;
+  for (int d = 0; d < 3; d++) {
+    axis[d].degree = degree;
+    axis[d].cells = cells[d];
+    nfun[d] = axis[d].functions();
+    nnode *= nfun[d];
+  }
+  pressure.assign(nnode, 0.0);
+  local.assign(nnode + 4, 0.0);
+  total.assign(nnode + 4, 0.0);
+  for (int f = 0; f < 6; f++) box[f] = previous_box[f] = 0.0;
+
+  vector_flag = 1;
+  size_vector = FieldVector::SIZE + nnode;
+  global_freq = 1;
+  extvector = 0;
+  restart_global = 1;
+}
+
+FixWaterField::~FixWaterField()
+{
+  delete[] id_walls;
+}
+
+int FixWaterField::setmask()
+{
+  return POST_FORCE | POST_RUN;
+}
+
+void FixWaterField::init()
+{
+  if (!atom->radius_flag) error->all(FLERR, "fix water/field needs atom_style sphere");
+  walls = dynamic_cast<FixOedometer *>(modify->get_fix_by_id(id_walls));
+  if (!walls) error->all(FLERR, "fix water/field: walls {} is not a fix oedometer", id_walls);
+  // one pore model loads the walls: a second one would overwrite this one's face loads
+  for (auto fix : modify->get_fix_list())
+    if (fix != this && (strcmp(fix->style, "water/field") == 0 || strcmp(fix->style, "water/pressure") == 0))
+      error->all(FLERR, "fix water/field {}: fix {} ({}) is another pore-pressure model", id, fix->id, fix->style);
+  const auto &fixes = modify->get_fix_list();
+  int mine = -1, theirs = -1;
+  for (int k = 0; k < static_cast<int>(fixes.size()); k++) {
+    if (fixes[k] == this) mine = k;
+    if (fixes[k] == walls) theirs = k;
+  }
+  if (theirs < mine)
+    error->all(FLERR, "fix water/field {}: define it before fix oedometer {} (the walls take this fix's "
+               "loads of the current step)", id, id_walls);
+}
+
+void FixWaterField::grid_box(double *out) const
+{
+  const double *w = walls->wall_positions();
+  for (int d = 0; d < 3; d++) {
+    out[2 * d] = w[2 * d] + inset[2 * d];
+    out[2 * d + 1] = w[2 * d + 1] - inset[2 * d + 1];
+    if (!(out[2 * d + 1] > out[2 * d]))
+      error->all(FLERR, "fix water/field {}: the insets leave no grid between walls {} and {}", id,
+                 face_names[2 * d], face_names[2 * d + 1]);
+  }
+}
+
+void FixWaterField::setup(int vflag)
+{
+  double sums[2] = {0.0, 0.0}, all[2];
+  for (int i = 0; i < atom->nlocal; i++)
+    if (atom->mask[i] & groupbit) {
+      double r = atom->radius[i];
+      sums[0] += 4.0 / 3.0 * PI * r * r * r;
+      sums[1] += 1.0;
+    }
+  MPI_Allreduce(sums, all, 2, MPI_DOUBLE, MPI_SUM, world);
+  grain_volume_sum = all[0];
+  grains = all[1];
+  if (grains == 0.0) error->all(FLERR, "fix water/field {}: the group holds no grain", id);
+  // the walls' last servo move of the previous run comes in here (the grains' was counted at
+  // their last step); after a restart there is no previous box: the volume changes start here
+  post_force_at(false);
+}
+
+void FixWaterField::post_force(int /*vflag*/)
+{
+  post_force_at(true);
+}
+
+// The box's change since the last step, split per axis (dLx Ly Lz + Lx' dLy Lz + Lx' Ly' dLz:
+// exact), each axis's part shared by its two faces as they moved and spread over the nodes of
+// each face by their face integrals. Rank 0 adds it (the sum over ranks counts it once).
+void FixWaterField::add_face_volumes()
+{
+  if (comm->me != 0) return;
+  double l0[3], l1[3];
+  for (int d = 0; d < 3; d++) {
+    l0[d] = previous_box[2 * d + 1] - previous_box[2 * d];
+    l1[d] = box[2 * d + 1] - box[2 * d];
+  }
+  double area[3] = {l0[1] * l0[2], l1[0] * l0[2], l1[0] * l1[1]};
+  for (int f = 0; f < 6; f++) {
+    int d = f / 2;
+    double move = (f % 2) ? box[f] - previous_box[f] : previous_box[f] - box[f];    // outward
+    if (move == 0.0) continue;
+    int e1 = (d + 1) % 3, e2 = (d + 2) % 3;
+    int end = (f % 2) ? nfun[d] - 1 : 0;
+    double work = 0.0;
+    for (int j = 0; j < nfun[e1]; j++)
+      for (int k = 0; k < nfun[e2]; k++) {
+        int idx[3];
+        idx[d] = end;
+        idx[e1] = j;
+        idx[e2] = k;
+        int n = node(idx[0], idx[1], idx[2]);
+        double dv = move * area[d] * axis[e1].integral(j) * axis[e2].integral(k);
+        local[n] += dv;
+        work += pressure[n] * dv;
+      }
+    local[nnode] += work;
+  }
+}
+
+// The forces of the field at this step; with grains_moved, the grains' displacements since the
+// last step are added to the nodes' volume changes (the faces' always are, once a box is known).
+void FixWaterField::post_force_at(bool grains_moved)
+{
+  grid_box(box);
+  if (have_previous) add_face_volumes();
+  bool moving = grains_moved && have_previous;
+  double len[3], lo[3];
+  for (int d = 0; d < 3; d++) {
+    lo[d] = box[2 * d];
+    len[d] = box[2 * d + 1] - box[2 * d];
+  }
+  double weight_factor = len[0] * len[1] * len[2] / grain_volume_sum;    // V_grid / sum V_g
+  double dt = update->dt;
+  double **x = atom->x, **v = atom->v, **f = atom->f;
+  double net[3] = {0.0, 0.0, 0.0}, work = 0.0;
+  int overflow = 0;
+  const int maxf = FieldAxis::MAXFUN;
+  for (int i = 0; i < atom->nlocal; i++) {
+    if (!(atom->mask[i] & groupbit)) continue;
+    double r = atom->radius[i];
+    double w = 4.0 / 3.0 * PI * r * r * r * weight_factor;
+    int first[3], count[3];
+    double val[3][maxf], slope[3][maxf];
+    for (int d = 0; d < 3; d++) {
+      double u = (x[i][d] - lo[d]) / len[d];
+      if (average) {
+        first[d] = axis[d].averaged(u, CUBE_HALF * r / len[d], val[d], slope[d], count[d]);
+        if (count[d] < 0) {
+          overflow = 1;
+          count[d] = 0;
+        }
+      } else {
+        first[d] = axis[d].centre(u, val[d], slope[d]);
+        count[d] = axis[d].degree + 1;
+      }
+      for (int k = 0; k < count[d]; k++) slope[d][k] /= len[d];
+    }
+    // grad p = sum_abc p_abc (S_a V_b V_c, V_a S_b V_c, V_a V_b S_c)
+    double g[3] = {0.0, 0.0, 0.0};
+    for (int a = 0; a < count[0]; a++)
+      for (int b = 0; b < count[1]; b++) {
+        const double *pc = &pressure[node(first[0] + a, first[1] + b, first[2])];
+        double sv = 0.0, ss = 0.0;
+        for (int c = 0; c < count[2]; c++) {
+          sv += pc[c] * val[2][c];
+          ss += pc[c] * slope[2][c];
+        }
+        g[0] += slope[0][a] * val[1][b] * sv;
+        g[1] += val[0][a] * slope[1][b] * sv;
+        g[2] += val[0][a] * val[1][b] * ss;
+      }
+    double force[3] = {-w * g[0], -w * g[1], -w * g[2]};
+    for (int d = 0; d < 3; d++) {
+      f[i][d] += force[d];
+      net[d] += force[d];
+    }
+    if (!moving) continue;
+    // the transpose: dV_i = -w grad N_i . dx, dx = dt v (the step's displacement)
+    double dx[3] = {dt * v[i][0], dt * v[i][1], dt * v[i][2]};
+    work += force[0] * dx[0] + force[1] * dx[1] + force[2] * dx[2];
+    for (int a = 0; a < count[0]; a++)
+      for (int b = 0; b < count[1]; b++) {
+        double in_plane = slope[0][a] * val[1][b] * dx[0] + val[0][a] * slope[1][b] * dx[1];
+        double normal = val[0][a] * val[1][b] * dx[2];
+        double *dv = &local[node(first[0] + a, first[1] + b, first[2])];
+        for (int c = 0; c < count[2]; c++) dv[c] -= w * (in_plane * val[2][c] + normal * slope[2][c]);
+      }
+  }
+  if (overflow)
+    error->one(FLERR, "fix water/field {}: a grain's extent spans more than {} functions along an axis: "
+               "use fewer cells or average no", id, maxf);
+  local[nnode] += work;
+  for (int d = 0; d < 3; d++) local[nnode + 1 + d] = net[d];
+  push_face_loads();
+  for (int k = 0; k < 6; k++) previous_box[k] = box[k];
+  have_previous = true;
+}
+
+// int_f p dA of each grid face (the end function is the only one nonzero on it), pushed into the walls
+void FixWaterField::push_face_loads()
+{
+  for (int f = 0; f < 6; f++) {
+    int d = f / 2, e1 = (d + 1) % 3, e2 = (d + 2) % 3;
+    int end = (f % 2) ? nfun[d] - 1 : 0;
+    double sum = 0.0;
+    for (int j = 0; j < nfun[e1]; j++)
+      for (int k = 0; k < nfun[e2]; k++) {
+        int idx[3];
+        idx[d] = end;
+        idx[e1] = j;
+        idx[e2] = k;
+        sum += pressure[node(idx[0], idx[1], idx[2])] * axis[e1].integral(j) * axis[e2].integral(k);
+      }
+    double area = (box[2 * e1 + 1] - box[2 * e1]) * (box[2 * e2 + 1] - box[2 * e2]);
+    face_load[f] = sum * area;
+  }
+  walls->set_face_loads(face_load);
+}
+
+void FixWaterField::post_run()
+{
+  MPI_Allreduce(local.data(), total.data(), nnode + 4, MPI_DOUBLE, MPI_SUM, world);
+}
+
+int FixWaterField::modify_param(int narg, char **arg)
+{
+  if (strcmp(arg[0], "pressure") == 0) {
+    if (narg - 1 < nnode)
+      error->all(FLERR, "fix_modify {} pressure needs {} values (one per node), got {}", id, nnode, narg - 1);
+    for (int n = 0; n < nnode; n++) {
+      pressure[n] = utils::numeric(FLERR, arg[n + 1], false, lmp);
+      if (!std::isfinite(pressure[n])) error->all(FLERR, "fix_modify {} pressure: values must be finite", id);
+    }
+    return nnode + 1;
+  }
+  if (strcmp(arg[0], "volumes") == 0) {
+    if (narg < 2 || strcmp(arg[1], "reset") != 0) error->all(FLERR, "fix_modify {}: use volumes reset", id);
+    for (auto &value : local) value = 0.0;
+    for (auto &value : total) value = 0.0;
+    return 2;
+  }
+  return 0;
+}
+
+double FixWaterField::compute_vector(int n)
+{
+  using namespace FieldVector;
+  int entry = n + 1;
+  if (entry >= BOX && entry < BOX + 6) return box[entry - BOX];
+  if (entry >= FACE_LOAD && entry < FACE_LOAD + 6) return face_load[entry - FACE_LOAD];
+  if (entry == WORK) return total[nnode];
+  if (entry >= NET_FORCE && entry < NET_FORCE + 3) return total[nnode + 1 + entry - NET_FORCE];
+  if (entry == WEIGHT_SUM) return (box[1] - box[0]) * (box[3] - box[2]) * (box[5] - box[4]);
+  if (entry == GRAINS) return grains;
+  return total[entry - SIZE - 1];
+}
+
+void FixWaterField::write_restart(FILE *fp)
+{
+  std::vector<double> state(5 + nnode);
+  for (int d = 0; d < 3; d++) state[d] = axis[d].cells;
+  state[3] = axis[0].degree;
+  state[4] = nnode;
+  for (int k = 0; k < nnode; k++) state[5 + k] = pressure[k];
+  if (comm->me == 0) {
+    int size = static_cast<int>(state.size() * sizeof(double));
+    fwrite(&size, sizeof(int), 1, fp);
+    fwrite(state.data(), sizeof(double), state.size(), fp);
+  }
+}
+
+void FixWaterField::restart(char *buf)
+{
+  auto state = reinterpret_cast<double *>(buf);
+  int n = static_cast<int>(state[4]);
+  bool field = false;
+  for (int k = 0; k < n; k++) field = field || state[5 + k] != 0.0;
+  if (!field) return;    // no field yet (a dry state): any grid may take it up
+  bool same = n == nnode && static_cast<int>(state[3]) == axis[0].degree;
+  for (int d = 0; d < 3; d++) same = same && static_cast<int>(state[d]) == axis[d].cells;
+  if (!same)
+    error->all(FLERR, "fix water/field {}: the restart file holds a field on {} x {} x {} cells of degree {}, "
+               "this fix has {} x {} x {} of degree {}", id, static_cast<int>(state[0]), static_cast<int>(state[1]),
+               static_cast<int>(state[2]), static_cast<int>(state[3]), axis[0].cells, axis[1].cells, axis[2].cells,
+               axis[0].degree);
+  for (int k = 0; k < nnode; k++) pressure[k] = state[5 + k];
+}

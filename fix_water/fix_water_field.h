@@ -1,0 +1,85 @@
+/* fix water/field: the pore-pressure field on a structured grid spanning the walls and
+   stretching with them (docs/method.md s.11, docs/plugin.md).
+
+     fix ID group water/field walls WALLS_ID cells NX NY NZ [degree 1|2] [average yes|no]
+                                [inset FACE R ...]
+     fix_modify ID pressure P_0 ... P_{n-1}    nodal pressures (Pa), node (a ny' + b) nz' + c
+     fix_modify ID volumes reset               the nodes' volume changes (and work) from zero
+
+   Per axis n + p clamped B-spline functions of degree p on box fractions (field_basis.h), the
+   grid box the walls' positions, each moved inward by its inset (a drained face's boundary at
+   the centres of the grains against it). With the nodal pressures p_i:
+   - each grain g of the group feels F_g = -w_g sum_i p_i grad N_i(x_g), w_g = V_g V_grid /
+     sum V_g (sum w_g = V_grid: the grains carry the whole seepage force); with average yes the
+     gradient is averaged over the cube of the grain's volume centred on it (exact for the
+     tensor product: no jump when a grain crosses a cell face);
+   - each wall feels the face load int_f p dA of the grid face beside it (set_face_loads of fix
+     oedometer); the walls take it into their forces, stresses and servo;
+   - each node i accumulates its pore-volume increase dV_i = -sum_g w_g grad N_i . dx_g (the
+     transpose of the force) plus the faces' share sum_f u_f A_f int_f N_i / A_f, u_f the
+     outward move of face f; the box's change is split per axis with the areas of the step's
+     start and end in turn (dLx Ly Lz + Lx' dLy Lz + Lx' Ly' dLz), so sum_i dV_i is the grid's
+     volume change exactly and the field's work on grains and faces is sum_i p_i dV_i.
+   dx_g is dt v_g at post_force (velocity Verlet: the step's displacement); a run's setup adds
+   the walls' last move of the run before (the servo moves them after their forces).
+   Sums are local during a run and reduced over ranks at its end (post_run): no per-step
+   communication. Define it after gravity and before the walls (checked at init).
+
+   Global vector: field_vector.h. The pressures, cells and degree are part of the restart
+   file; the volume changes start from zero after a restart. */
+#ifdef FIX_CLASS
+#else
+
+#ifndef FIX_WATER_FIX_WATER_FIELD_H
+#define FIX_WATER_FIX_WATER_FIELD_H
+
+#include "field_basis.h"
+#include "fix.h"
+
+#include <vector>
+
+namespace LAMMPS_NS {
+
+class FixOedometer;
+
+class FixWaterField : public Fix {
+ public:
+  FixWaterField(class LAMMPS *, int, char **);
+  ~FixWaterField() override;
+  int setmask() override;
+  void init() override;
+  void setup(int) override;
+  void post_force(int) override;
+  void post_run() override;
+  int modify_param(int, char **) override;
+  double compute_vector(int) override;
+  void write_restart(FILE *) override;
+  void restart(char *) override;
+
+ private:
+  char *id_walls;
+  FixOedometer *walls;
+  FieldAxis axis[3];
+  int nfun[3], nnode;
+  int average;
+  double inset[6];               // each face's boundary inside its wall (m)
+  double grain_volume_sum;       // sum V_g over the group (all ranks), set at setup
+  double grains;
+  std::vector<double> pressure;  // nodal p (Pa)
+  std::vector<double> local;     // this rank's node sums since the reset, then work, net force (3)
+  std::vector<double> total;     // their sums over ranks at the last post_run
+  double box[6], previous_box[6];
+  double face_load[6];
+  bool have_previous;
+
+  void post_force_at(bool grains_moved);
+  void grid_box(double *out) const;
+  void push_face_loads();
+  void add_face_volumes();
+  int node(int a, int b, int c) const { return (a * nfun[1] + b) * nfun[2] + c; }
+};
+
+}    // namespace LAMMPS_NS
+
+#endif
+#endif
