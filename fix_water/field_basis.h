@@ -136,6 +136,14 @@ struct FieldAxis {
     return first;
   }
 
+  // the Greville point of function j, (t_{j+1} + ... + t_{j+p}) / p: its node's place in [0, 1]
+  double greville(int j) const
+  {
+    double sum = 0.0;
+    for (int k = 1; k <= degree; k++) sum += knot(degree, j + k);
+    return sum / degree;
+  }
+
   // int_0^1 B_j du, the face integrals' per-axis factor
   double integral(int j) const { return (knot(degree, j + degree + 1) - knot(degree, j)) / (degree + 1); }
 };

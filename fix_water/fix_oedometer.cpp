@@ -24,8 +24,8 @@ FixOedometer::FixOedometer(LAMMPS *lmp, int narg, char **arg) :
 {
   int seen[NWALL] = {0};
   for (int w = 0; w < NWALL; w++) {
-    servo[w] = 0;
-    target[w] = 0.0;
+    servo[w] = by_force[w] = 0;
+    target[w] = target_force[w] = 0.0;
     force[w] = ksum[w] = ncontact[w] = face_load[w] = 0.0;
   }
   int iarg = 3;
@@ -110,8 +110,9 @@ int FixOedometer::wall_index(const char *name) const
 
 int FixOedometer::modify_param(int narg, char **arg)
 {
-  if (strcmp(arg[0], "servo") == 0 || strcmp(arg[0], "fixed") == 0) {
+  if (strcmp(arg[0], "servo") == 0 || strcmp(arg[0], "fixed") == 0 || strcmp(arg[0], "servo_force") == 0) {
     int is_servo = (arg[0][0] == 's');
+    int force = strcmp(arg[0], "servo_force") == 0;
     int need = is_servo ? 3 : 2;
     if (narg < need) error->all(FLERR, "fix_modify {}: use {} WALL{}", id, arg[0], is_servo ? " STRESS_PA" : "");
     int all = strcmp(arg[1], "all") == 0;
@@ -123,6 +124,8 @@ int FixOedometer::modify_param(int narg, char **arg)
       if (all || k == w) {
         servo[k] = is_servo;
         target[k] = value;
+        by_force[k] = force;
+        target_force[k] = force ? value * area(k, position) : 0.0;
       }
     return need;
   }
@@ -157,7 +160,7 @@ double FixOedometer::servo_error() const
 {
   double worst = 0.0;
   for (int w = 0; w < NWALL; w++)
-    if (servo[w]) worst = MAX(worst, fabs(stress(w) - target[w]) / target[w]);
+    if (servo[w]) worst = MAX(worst, fabs(stress(w) - target_stress(w)) / target_stress(w));
   return worst;
 }
 
@@ -246,7 +249,7 @@ void FixOedometer::servo_walls()
     if (!servo[w]) continue;
     double speed;
     if (ncontact[w] > 0.0)
-      speed = gain * area(w, measured) / (ksum[w] * dt) * (stress(w) - target[w]);
+      speed = gain * area(w, measured) / (ksum[w] * dt) * (stress(w) - target_stress(w));
     else
       speed = -vmax;    // no contact yet: close in
     speed = MAX(-vmax, MIN(vmax, speed));
@@ -283,7 +286,7 @@ void FixOedometer::write_restart(FILE *fp)
   for (int w = 0; w < NWALL; w++) {
     state[w] = position[w];
     state[NWALL + w] = position0[w];
-    state[2 * NWALL + w] = target[w];
+    state[2 * NWALL + w] = target_stress(w);
     state[3 * NWALL + w] = servo[w];
   }
   state[4 * NWALL] = activated;

@@ -6,8 +6,12 @@
 
      fix ID group oedometer xlo X xhi X ylo Y yhi Y zlo Z zhi Z
          kn K [water rigid|series K_WALL] [gain A] [vmax V]
-     fix_modify ID servo WALL STRESS_PA | fixed WALL | vmax V | gain A
+     fix_modify ID servo WALL STRESS_PA | servo_force WALL STRESS_PA | fixed WALL | vmax V | gain A
          (WALL = xlo xhi ylo yhi zlo zhi or all)
+
+   servo_force holds the total force STRESS_PA makes on the wall's area when given (a rigid plate
+   under a constant load, whose area changes with the walls beside it); a restart keeps its
+   current stress target (give servo_force again after read_restart).
 
    A face may also carry a load that is not a contact's (set_face_loads: the pore pressure
    of a fix water/pressure, which sets it every step before this fix's post_force): the wall
@@ -73,6 +77,8 @@ class FixOedometer : public Fix {
 
  private:
   double position[NWALL], position0[NWALL], target[NWALL];
+  double target_force[NWALL];    // servo_force: the total force held (N)
+  int by_force[NWALL];
   double measured[NWALL];    // wall positions the last forces were computed at
   int servo[NWALL];
   double k_solid;    // solid ball-wall contact stiffness
@@ -93,6 +99,7 @@ class FixOedometer : public Fix {
   double area(int, const double *) const;
   double total_force(int w) const { return force[w] + face_load[w]; }
   double stress(int w) const { return total_force(w) / area(w, measured); }
+  double target_stress(int w) const { return by_force[w] ? target_force[w] / area(w, measured) : target[w]; }
   int wall_index(const char *) const;
 };
 

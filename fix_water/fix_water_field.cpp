@@ -5,6 +5,7 @@
 #include "error.h"
 #include "field_vector.h"
 #include "fix_oedometer.h"
+#include "memory.h"
 #include "modify.h"
 #include "update.h"
 
@@ -21,8 +22,8 @@ static constexpr double PI = 3.14159265358979323846;
 static const double CUBE_HALF = 0.5 * std::cbrt(4.0 * PI / 3.0);
 
 FixWaterField::FixWaterField(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), id_walls(nullptr), walls(nullptr), nnode(0), average(1), grain_volume_sum(0.0),
-    grains(0.0), have_previous(false)
+    Fix(lmp, narg, arg), id_walls(nullptr), walls(nullptr), nnode(0), average(1), consistent(1),
+    grain_volume_sum(0.0), grains(0.0), have_previous(false), nmax(0), grain_pressure(nullptr)
 {
   int cells[3] = {0, 0, 0}, degree = 1;
   for (int f = 0; f < 6; f++) inset[f] = face_load[f] = 0.0;
@@ -43,6 +44,11 @@ FixWaterField::FixWaterField(LAMMPS *lmp, int narg, char **arg) :
     } else if (strcmp(arg[iarg], "average") == 0) {
       average = utils::logical(FLERR, arg[iarg + 1], false, lmp);
       iarg += 2;
+    } else if (strcmp(arg[iarg], "loads") == 0) {
+      if (strcmp(arg[iarg + 1], "consistent") == 0) consistent = 1;
+      else if (strcmp(arg[iarg + 1], "exact") == 0) consistent = 0;
+      else error->all(FLERR, "fix water/field: loads must be consistent or exact, not {}", arg[iarg + 1]);
+      iarg += 2;
     } else if (strcmp(arg[iarg], "inset") == 0) {
       if (iarg + 2 >= narg) error->all(FLERR, "fix water/field: inset needs FACE R");
       int f = -1;
@@ -60,13 +66,13 @@ FixWaterField::FixWaterField(LAMMPS *lmp, int narg, char **arg) :
   if (cells[0] < 1 || cells[1] < 1 || cells[2] < 1)
     error->all(FLERR, "fix water/field: cells NX NY NZ must be given, each >= 1");
   if (degree != 1 && degree != 2) error->all(FLERR, "fix water/field: degree must be 1 (Q1) or 2 (quadratic)");
-  nnode = 1;
   for (int d = 0; d < 3; d++) {
     axis[d].degree = degree;
     axis[d].cells = cells[d];
-    nfun[d] = axis[d].functions();
-    nnode *= nfun[d];
   }
+  faces.setup(axis);
+  nnode = faces.nnode;
+  for (int d = 0; d < 3; d++) nfun[d] = faces.nfun[d];
   pressure.assign(nnode, 0.0);
   local.assign(nnode + 4, 0.0);
   total.assign(nnode + 4, 0.0);
@@ -77,11 +83,15 @@ FixWaterField::FixWaterField(LAMMPS *lmp, int narg, char **arg) :
   global_freq = 1;
   extvector = 0;
   restart_global = 1;
+  peratom_flag = 1;
+  size_peratom_cols = 0;
+  peratom_freq = 1;
 }
 
 FixWaterField::~FixWaterField()
 {
   delete[] id_walls;
+  memory->destroy(grain_pressure);
 }
 
 int FixWaterField::setmask()
@@ -121,6 +131,34 @@ void FixWaterField::grid_box(double *out) const
   }
 }
 
+// Grain i's shape functions per axis on the current box: the first function, their count (0: an
+// extent wider than FieldAxis::MAXFUN functions), the values and the slopes (1/m), averaged over
+// the grain's cube with average yes
+bool FixWaterField::grain_basis(int i, int *first, int *count, double (*val)[FieldAxis::MAXFUN],
+                                double (*slope)[FieldAxis::MAXFUN]) const
+{
+  double r = atom->radius[i];
+  for (int d = 0; d < 3; d++) {
+    double len = box[2 * d + 1] - box[2 * d], u = (atom->x[i][d] - box[2 * d]) / len;
+    if (average) {
+      first[d] = axis[d].averaged(u, CUBE_HALF * r / len, val[d], slope[d], count[d]);
+      if (count[d] < 0) return false;
+    } else {
+      first[d] = axis[d].centre(u, val[d], slope[d]);
+      count[d] = axis[d].degree + 1;
+    }
+    for (int k = 0; k < count[d]; k++) slope[d][k] /= len;
+  }
+  return true;
+}
+
+double FixWaterField::weight(int i) const
+{
+  double r = atom->radius[i];
+  double volume = (box[1] - box[0]) * (box[3] - box[2]) * (box[5] - box[4]);
+  return 4.0 / 3.0 * PI * r * r * r * volume / grain_volume_sum;    // w_g = V_g V_grid / sum V_g
+}
+
 void FixWaterField::setup(int vflag)
 {
   double sums[2] = {0.0, 0.0}, all[2];
@@ -134,9 +172,42 @@ void FixWaterField::setup(int vflag)
   grain_volume_sum = all[0];
   grains = all[1];
   if (grains == 0.0) error->all(FLERR, "fix water/field {}: the group holds no grain", id);
+  grid_box(box);
+  if (consistent) correct_faces();
   // the walls' last servo move of the previous run comes in here (the grains' was counted at
   // their last step); after a restart there is no previous box: the volume changes start here
   post_force_at(false);
+  grain_pressures();
+}
+
+// The grains' integrals G_i = sum_g w_g <grad N_i> on this run's starting configuration, over all
+// ranks, and from them the faces' consistent loads (field_faces.h)
+void FixWaterField::correct_faces()
+{
+  std::vector<double> mine(3 * nnode, 0.0), g(3 * nnode, 0.0);
+  int first[3], count[3];
+  double val[3][FieldAxis::MAXFUN], slope[3][FieldAxis::MAXFUN];
+  int overflow = 0;
+  for (int i = 0; i < atom->nlocal; i++) {
+    if (!(atom->mask[i] & groupbit)) continue;
+    if (!grain_basis(i, first, count, val, slope)) {
+      overflow = 1;
+      continue;
+    }
+    double w = weight(i);
+    for (int a = 0; a < count[0]; a++)
+      for (int b = 0; b < count[1]; b++)
+        for (int c = 0; c < count[2]; c++) {
+          double *gi = &mine[3 * node(first[0] + a, first[1] + b, first[2] + c)];
+          gi[0] += w * slope[0][a] * val[1][b] * val[2][c];
+          gi[1] += w * val[0][a] * slope[1][b] * val[2][c];
+          gi[2] += w * val[0][a] * val[1][b] * slope[2][c];
+        }
+  }
+  if (overflow) error->one(FLERR, "fix water/field {}: a grain's extent spans more than {} functions along an "
+                           "axis: use fewer cells or average no", id, FieldAxis::MAXFUN);
+  MPI_Allreduce(mine.data(), g.data(), 3 * nnode, MPI_DOUBLE, MPI_SUM, world);
+  faces.correct(axis, g, box);
 }
 
 void FixWaterField::post_force(int /*vflag*/)
@@ -144,78 +215,27 @@ void FixWaterField::post_force(int /*vflag*/)
   post_force_at(true);
 }
 
-// The box's change since the last step, split per axis (dLx Ly Lz + Lx' dLy Lz + Lx' Ly' dLz:
-// exact), each axis's part shared by its two faces as they moved and spread over the nodes of
-// each face by their face integrals. Rank 0 adds it (the sum over ranks counts it once).
-void FixWaterField::add_face_volumes()
-{
-  if (comm->me != 0) return;
-  double l0[3], l1[3];
-  for (int d = 0; d < 3; d++) {
-    l0[d] = previous_box[2 * d + 1] - previous_box[2 * d];
-    l1[d] = box[2 * d + 1] - box[2 * d];
-  }
-  double area[3] = {l0[1] * l0[2], l1[0] * l0[2], l1[0] * l1[1]};
-  for (int f = 0; f < 6; f++) {
-    int d = f / 2;
-    double move = (f % 2) ? box[f] - previous_box[f] : previous_box[f] - box[f];    // outward
-    if (move == 0.0) continue;
-    int e1 = (d + 1) % 3, e2 = (d + 2) % 3;
-    int end = (f % 2) ? nfun[d] - 1 : 0;
-    double work = 0.0;
-    for (int j = 0; j < nfun[e1]; j++)
-      for (int k = 0; k < nfun[e2]; k++) {
-        int idx[3];
-        idx[d] = end;
-        idx[e1] = j;
-        idx[e2] = k;
-        int n = node(idx[0], idx[1], idx[2]);
-        double dv = move * area[d] * axis[e1].integral(j) * axis[e2].integral(k);
-        local[n] += dv;
-        work += pressure[n] * dv;
-      }
-    local[nnode] += work;
-  }
-}
-
 // The forces of the field at this step; with grains_moved, the grains' displacements since the
 // last step are added to the nodes' volume changes (the faces' always are, once a box is known).
 void FixWaterField::post_force_at(bool grains_moved)
 {
   grid_box(box);
-  if (have_previous) add_face_volumes();
+  if (have_previous && comm->me == 0)    // rank 0 adds the faces' share: the sum over ranks counts it once
+    local[nnode] += faces.volumes(previous_box, box, pressure, local.data());
   bool moving = grains_moved && have_previous;
-  double len[3], lo[3];
-  for (int d = 0; d < 3; d++) {
-    lo[d] = box[2 * d];
-    len[d] = box[2 * d + 1] - box[2 * d];
-  }
-  double weight_factor = len[0] * len[1] * len[2] / grain_volume_sum;    // V_grid / sum V_g
   double dt = update->dt;
-  double **x = atom->x, **v = atom->v, **f = atom->f;
+  double **v = atom->v, **f = atom->f;
   double net[3] = {0.0, 0.0, 0.0}, work = 0.0;
   int overflow = 0;
-  const int maxf = FieldAxis::MAXFUN;
+  int first[3], count[3];
+  double val[3][FieldAxis::MAXFUN], slope[3][FieldAxis::MAXFUN];
   for (int i = 0; i < atom->nlocal; i++) {
     if (!(atom->mask[i] & groupbit)) continue;
-    double r = atom->radius[i];
-    double w = 4.0 / 3.0 * PI * r * r * r * weight_factor;
-    int first[3], count[3];
-    double val[3][maxf], slope[3][maxf];
-    for (int d = 0; d < 3; d++) {
-      double u = (x[i][d] - lo[d]) / len[d];
-      if (average) {
-        first[d] = axis[d].averaged(u, CUBE_HALF * r / len[d], val[d], slope[d], count[d]);
-        if (count[d] < 0) {
-          overflow = 1;
-          count[d] = 0;
-        }
-      } else {
-        first[d] = axis[d].centre(u, val[d], slope[d]);
-        count[d] = axis[d].degree + 1;
-      }
-      for (int k = 0; k < count[d]; k++) slope[d][k] /= len[d];
+    if (!grain_basis(i, first, count, val, slope)) {
+      overflow = 1;
+      continue;
     }
+    double w = weight(i);
     // grad p = sum_abc p_abc (S_a V_b V_c, V_a S_b V_c, V_a V_b S_c)
     double g[3] = {0.0, 0.0, 0.0};
     for (int a = 0; a < count[0]; a++)
@@ -236,7 +256,7 @@ void FixWaterField::post_force_at(bool grains_moved)
       net[d] += force[d];
     }
     if (!moving) continue;
-    // the transpose: dV_i = -w grad N_i . dx, dx = dt v (the step's displacement)
+    // the transpose: dV_i = -w <grad N_i> . dx, dx = dt v (the step's displacement)
     double dx[3] = {dt * v[i][0], dt * v[i][1], dt * v[i][2]};
     work += force[0] * dx[0] + force[1] * dx[1] + force[2] * dx[2];
     for (int a = 0; a < count[0]; a++)
@@ -249,38 +269,47 @@ void FixWaterField::post_force_at(bool grains_moved)
   }
   if (overflow)
     error->one(FLERR, "fix water/field {}: a grain's extent spans more than {} functions along an axis: "
-               "use fewer cells or average no", id, maxf);
+               "use fewer cells or average no", id, FieldAxis::MAXFUN);
   local[nnode] += work;
   for (int d = 0; d < 3; d++) local[nnode + 1 + d] = net[d];
-  push_face_loads();
+  faces.loads(pressure, box, face_load);
+  walls->set_face_loads(face_load);
   for (int k = 0; k < 6; k++) previous_box[k] = box[k];
   have_previous = true;
-}
-
-// int_f p dA of each grid face (the end function is the only one nonzero on it), pushed into the walls
-void FixWaterField::push_face_loads()
-{
-  for (int f = 0; f < 6; f++) {
-    int d = f / 2, e1 = (d + 1) % 3, e2 = (d + 2) % 3;
-    int end = (f % 2) ? nfun[d] - 1 : 0;
-    double sum = 0.0;
-    for (int j = 0; j < nfun[e1]; j++)
-      for (int k = 0; k < nfun[e2]; k++) {
-        int idx[3];
-        idx[d] = end;
-        idx[e1] = j;
-        idx[e2] = k;
-        sum += pressure[node(idx[0], idx[1], idx[2])] * axis[e1].integral(j) * axis[e2].integral(k);
-      }
-    double area = (box[2 * e1 + 1] - box[2 * e1]) * (box[2 * e2 + 1] - box[2 * e2]);
-    face_load[f] = sum * area;
-  }
-  walls->set_face_loads(face_load);
 }
 
 void FixWaterField::post_run()
 {
   MPI_Allreduce(local.data(), total.data(), nnode + 4, MPI_DOUBLE, MPI_SUM, world);
+  grain_pressures();
+}
+
+// p at each grain of the group (the mean over its cube with average yes), for the dumps
+void FixWaterField::grain_pressures()
+{
+  if (atom->nmax > nmax) {
+    nmax = atom->nmax;
+    memory->destroy(grain_pressure);
+    memory->create(grain_pressure, nmax, "water/field:grain_pressure");
+    vector_atom = grain_pressure;
+  }
+  int first[3], count[3];
+  double val[3][FieldAxis::MAXFUN], slope[3][FieldAxis::MAXFUN];
+  for (int i = 0; i < atom->nlocal; i++) {
+    grain_pressure[i] = 0.0;
+    if (!(atom->mask[i] & groupbit) || !grain_basis(i, first, count, val, slope)) continue;
+    double sum = 0.0;
+    for (int a = 0; a < count[0]; a++)
+      for (int b = 0; b < count[1]; b++)
+        for (int c = 0; c < count[2]; c++)
+          sum += pressure[node(first[0] + a, first[1] + b, first[2] + c)] * val[0][a] * val[1][b] * val[2][c];
+    grain_pressure[i] = sum;
+  }
+}
+
+double FixWaterField::memory_usage()
+{
+  return static_cast<double>(nmax) * sizeof(double) + 15.0 * nnode * sizeof(double);
 }
 
 int FixWaterField::modify_param(int narg, char **arg)

@@ -2,7 +2,7 @@
    stretching with them (docs/method.md s.11, docs/plugin.md).
 
      fix ID group water/field walls WALLS_ID cells NX NY NZ [degree 1|2] [average yes|no]
-                                [inset FACE R ...]
+                                [loads consistent|exact] [inset FACE R ...]
      fix_modify ID pressure P_0 ... P_{n-1}    nodal pressures (Pa), node (a ny' + b) nz' + c
      fix_modify ID volumes reset               the nodes' volume changes (and work) from zero
 
@@ -14,7 +14,9 @@
      gradient is averaged over the cube of the grain's volume centred on it (exact for the
      tensor product: no jump when a grain crosses a cell face);
    - each wall feels the face load int_f p dA of the grid face beside it (set_face_loads of fix
-     oedometer); the walls take it into their forces, stresses and servo;
+     oedometer), with loads consistent (the default) plus what the grains' quadrature leaves of
+     each grad N_i (field_faces.h: the field's net force on grains and walls then vanishes for
+     every p; computed at each run's setup); the walls take it into their forces and servo;
    - each node i accumulates its pore-volume increase dV_i = -sum_g w_g grad N_i . dx_g (the
      transpose of the force) plus the faces' share sum_f u_f A_f int_f N_i / A_f, u_f the
      outward move of face f; the box's change is split per axis with the areas of the step's
@@ -25,8 +27,10 @@
    Sums are local during a run and reduced over ranks at its end (post_run): no per-step
    communication. Define it after gravity and before the walls (checked at init).
 
-   Global vector: field_vector.h. The pressures, cells and degree are part of the restart
-   file; the volume changes start from zero after a restart. */
+   Global vector: field_vector.h. Per-atom vector (f_ID): the field p at each grain of the group
+   (averaged over its cube with average yes; 0 elsewhere), computed at the end of each run for
+   the dumps. The pressures, cells and degree are part of the restart file; the volume changes
+   start from zero after a restart. */
 #ifdef FIX_CLASS
 #else
 
@@ -34,6 +38,7 @@
 #define FIX_WATER_FIX_WATER_FIELD_H
 
 #include "field_basis.h"
+#include "field_faces.h"
 #include "fix.h"
 
 #include <vector>
@@ -52,6 +57,7 @@ class FixWaterField : public Fix {
   void post_force(int) override;
   void post_run() override;
   int modify_param(int, char **) override;
+  double memory_usage() override;
   double compute_vector(int) override;
   void write_restart(FILE *) override;
   void restart(char *) override;
@@ -61,7 +67,8 @@ class FixWaterField : public Fix {
   FixOedometer *walls;
   FieldAxis axis[3];
   int nfun[3], nnode;
-  int average;
+  int average, consistent;
+  FieldFaces faces;
   double inset[6];               // each face's boundary inside its wall (m)
   double grain_volume_sum;       // sum V_g over the group (all ranks), set at setup
   double grains;
@@ -71,11 +78,17 @@ class FixWaterField : public Fix {
   double box[6], previous_box[6];
   double face_load[6];
   bool have_previous;
+  int nmax;
+  double *grain_pressure;        // the per-atom vector
+
+  void grain_pressures();
 
   void post_force_at(bool grains_moved);
   void grid_box(double *out) const;
-  void push_face_loads();
-  void add_face_volumes();
+  void correct_faces();
+  bool grain_basis(int i, int *first, int *count, double (*val)[FieldAxis::MAXFUN],
+                   double (*slope)[FieldAxis::MAXFUN]) const;
+  double weight(int i) const;
   int node(int a, int b, int c) const { return (a * nfun[1] + b) * nfun[2] + c; }
 };
 

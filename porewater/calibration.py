@@ -48,9 +48,72 @@ def seat(system) -> tuple[Seated, float]:
 
 def needs_storage(scene) -> bool:
     """The field's darcy mode on a random sample or one's own: its finite-volume reference takes
-    the layers' storage measured on the dry sample (a lattice's follows from the chain)."""
-    return (scene.water.model == "pressure" and scene.dissipation.mode == "darcy" and scene.packing.kind != "lattice"
-            and scene.load.schedule_pa is None)
+    the layers' storage measured on the dry sample (a lattice's follows from the chain); on a grid,
+    a 1D one's nodes (more nodes' columns would cost an equilibrium each)."""
+    if not (scene.water.model == "pressure" and scene.dissipation.mode == "darcy" and scene.packing.kind != "lattice"
+            and scene.load.schedule_pa is None):
+        return False
+    if scene.fluid.grid:
+        cells = scene.fluid.grid_cells
+        return sum(n > 1 for n in cells) <= 1 and max(cells) <= GRID_STORAGE_CELLS and not scene.load.held_faces
+    return True
+
+
+GRID_STORAGE_CELLS = 20
+
+
+def one_d_faces(scene, sigma_pa: float) -> tuple[Face, ...]:
+    """The 1D calibration's faces: the loaded face servoed to sigma_pa, every other fixed (the held
+    faces too: m_v is the constrained compressibility, Eq 39)."""
+    return tuple(Face(mode="servo", stress_pa=sigma_pa) if w == scene.load.face else Face()
+                 for w in ("xlo", "xhi", "ylo", "yhi", "zlo", "zhi"))
+
+
+def plane_strain_moduli(strain_load: float, strain_held: float, d_sigma_pa: float) -> tuple[float, float]:
+    """E and nu of an isotropic linear skeleton from a plane-strain test (the third axis fixed) with
+    the held axis at constant stress: eps_load = (1 - nu^2) d_sigma / E, eps_held = -nu (1 + nu)
+    d_sigma / E, so nu = r / (1 + r) with r = -eps_held / eps_load (compression positive)."""
+    r = -strain_held / strain_load
+    nu = r / (1 + r)
+    return (1 - nu**2) * d_sigma_pa / strain_load, nu
+
+
+def elastic_moduli(system, seated: Seated, loaded_pa: float) -> tuple[tuple[float, float], int]:
+    """The dry skeleton's E and nu with the protocol's boundaries: the loaded face to loaded_pa, the
+    held faces at the seating stress, the rest fixed (Mandel's plane strain, docs/method.md s.11)."""
+    s = system.scene
+    axes = ("xlo", "xhi", "ylo", "yhi", "zlo", "zhi")
+    axis, held = axes.index(s.load.face) // 2, axes.index(s.load.held_faces[0]) // 2
+    system.restore(SEATED)
+    steps, w = system.load("calibrate elastic (the protocol's faces)", oedometer_faces(s, loaded_pa))
+    w0, w1 = np.asarray(seated.walls_m), np.asarray(w["position_m"])
+    strain = lambda a: ((w0[2 * a + 1] - w0[2 * a]) - (w1[2 * a + 1] - w1[2 * a])) / (w0[2 * a + 1] - w0[2 * a])  # noqa: E731
+    d_sigma = 0.5 * (w["stress_pa"][2 * axis] + w["stress_pa"][2 * axis + 1]
+                     - seated.stress_pa[2 * axis] - seated.stress_pa[2 * axis + 1])
+    return plane_strain_moduli(strain(axis), strain(held), d_sigma), steps
+
+
+def grid_dry_storage(system, seated: Seated, d_sigma_pa: float) -> tuple[list[list[float]], int]:
+    """A 1D grid's storage on the dry sample, S_ij = -dV_i / dp_j (m3/Pa): the loaded face to the
+    seating stress plus d_sigma with every nodal pressure at d_sigma (the skeleton keeps its seated
+    effective stress), then each node's pressure in turn taken to 0 from that state (its skeleton
+    loaded as consolidation loads it): column j is the nodes' volume change over d_sigma."""
+    s = system.scene
+    n = system.n_nodes
+    system.restore(SEATED)
+    system.set_faces(one_d_faces(s, s.load.seating_stress_pa + d_sigma_pa))
+    system.set_nodal_pressures(np.full(n, d_sigma_pa))
+    steps = system.equilibrate("calibrate grid storage: the skeleton under the field")
+    system.checkpoint(STORAGE_STATE)
+    storage = np.empty((n, n))
+    for j in range(n):
+        system.restore(STORAGE_STATE)
+        p = np.full(n, d_sigma_pa)
+        p[j] = 0.0
+        system.set_nodal_pressures(p)
+        steps += system.equilibrate(f"calibrate grid storage: node {j} loaded")
+        storage[:, j] = -system.volume_changes() / d_sigma_pa
+    return storage.tolist(), steps
 
 
 def calibrate(system, seated: Seated) -> Calibration:
@@ -65,22 +128,31 @@ def calibrate(system, seated: Seated) -> Calibration:
 
     system.restore(SEATED)
     system.record_reference()  # the layer boundaries measure each layer's strain from here
-    steps_1d, w1 = system.load("calibrate 1D", oedometer_faces(s, loaded))
+    axis = ("xlo", "xhi", "ylo", "yhi", "zlo", "zhi").index(s.load.face) // 2  # the loaded face's (z by default)
+    steps_1d, w1 = system.load("calibrate 1D", one_d_faces(s, loaded))
     e1 = geometry.void_ratio(geometry.box_volume(w1["position_m"]), grains)
-    d_sigma_v = 0.5 * ((w1["stress_pa"][4] - sig0[4]) + (w1["stress_pa"][5] - sig0[5]))
+    d_sigma_v = 0.5 * ((w1["stress_pa"][2 * axis] - sig0[2 * axis]) + (w1["stress_pa"][2 * axis + 1] - sig0[2 * axis + 1]))
     m_v = (e0 - e1) / ((1.0 + e0) * d_sigma_v)  # Eq 39
-    # each layer's own Eq 39 (lateral walls fixed: the volume strain is the thickness strain)
-    h0 = geometry.layer_thicknesses(seated.walls_m, s.dissipation.layers)
-    m_v_layers = (h0 + np.diff(system.layer_boundaries())) / h0 / d_sigma_v
+    if system.grid_field:  # no layers: the grid's storage below
+        m_v_layers = np.array([])
+    else:  # each layer's own Eq 39 (lateral walls fixed: the volume strain is the thickness strain)
+        h0 = geometry.layer_thicknesses(seated.walls_m, s.dissipation.layers)
+        m_v_layers = (h0 + np.diff(system.layer_boundaries())) / h0 / d_sigma_v
+    moduli, steps_elastic = ((float("nan"), float("nan")), 0)
+    if s.load.held_faces:
+        moduli, steps_elastic = elastic_moduli(system, seated, loaded)
 
     system.restore(SEATED)
     steps_iso, wi = system.load("calibrate isotropic", isotropic_faces(loaded))
     dv = v0 - geometry.box_volume(wi["position_m"])
     c_s = (dv / v0) / np.mean(wi["stress_pa"] - sig0)  # Eq 22
 
-    storage, steps_storage = [], 0
+    storage, steps_storage, grid_storage = [], 0, []
     if needs_storage(s):
-        storage, steps_storage = dry_storage(system, s.load.stress_increment_pa)
+        if system.grid_field:
+            grid_storage, steps_storage = grid_dry_storage(system, seated, s.load.stress_increment_pa)
+        else:
+            storage, steps_storage = dry_storage(system, s.load.stress_increment_pa)
 
     n0 = seated.porosity
     cw = s.fluid.water_compressibility_m2_n
@@ -90,8 +162,9 @@ def calibrate(system, seated: Seated) -> Calibration:
     chain = chain_model(s)
     return Calibration(m_v_m2_n=m_v, m_v_closed_form_m2_n=chain.drained_m_v() if chain else None, c_s_m2_n=c_s,
                        porosity=n0, b_value=b_eq23, b_value_1d=b_1d, b_target=float(target),
-                       dem_steps=steps_1d + steps_iso + steps_storage, wall_s=time.perf_counter() - t0,
-                       m_v_layers_m2_n=m_v_layers.tolist(), storage_m3_pa=storage)
+                       dem_steps=steps_1d + steps_iso + steps_storage + steps_elastic, wall_s=time.perf_counter() - t0,
+                       m_v_layers_m2_n=m_v_layers.tolist(), storage_m3_pa=storage, youngs_modulus_pa=moduli[0],
+                       poisson_ratio=moduli[1], grid_storage_m3_pa=grid_storage)
 
 
 STORAGE_STATE = "calibrated_storage"  # the dry loaded state the storage's columns start from

@@ -91,6 +91,8 @@ class Measures:
             expression = ("c_water_stress[3]" if measure == "vertical"
                           else "(c_water_stress[1] + c_water_stress[2] + c_water_stress[3]) / 3.0")
             self.engine.fragment("dump", measure=measure, porosity=porosity, stress_expression=expression)
+        elif self.grid_field:  # the grid's p at each grain (fix water/field's per-atom vector)
+            self.engine.fragment("dump_field", expression="f_field")
         else:
             expression = " + ".join(f"(i_layer == {l}) * {float(p)!r}" for l, p in enumerate(layer_pressure_pa, 1))
             self.engine.fragment("dump_field", expression=expression)

@@ -45,9 +45,12 @@ def cache_dir(scene: Scene) -> Path | None:
     None for a lattice or a data file (built in no time)."""
     if scene.packing.kind != "random":
         return None
-    key = json.dumps({"protocol": PROTOCOL, "packing": scene.packing.model_dump(), "contact": scene.contact.model_dump(),
-                      "seating_stress_pa": scene.load.seating_stress_pa, "gravity": scene.load.gravity_m_s2,
-                      "dem": scene.dem.model_dump(exclude=set(DEM_NOT_IN_PACKING))}, sort_keys=True)
+    shape = {"protocol": PROTOCOL, "packing": scene.packing.model_dump(), "contact": scene.contact.model_dump(),
+             "seating_stress_pa": scene.load.seating_stress_pa, "gravity": scene.load.gravity_m_s2,
+             "dem": scene.dem.model_dump(exclude=set(DEM_NOT_IN_PACKING))}
+    if scene.fluid.density_kg_m3 is not None and scene.load.gravity_m_s2 > 0:  # the buoyant weight shapes it
+        shape["water_density_kg_m3"] = scene.fluid.density_kg_m3
+    key = json.dumps(shape, sort_keys=True)
     root = Path(os.environ.get("POREWATER_CACHE", Path(__file__).resolve().parent.parent / "runs" / ".packings"))
     return root / hashlib.sha1(key.encode()).hexdigest()[:16]
 

@@ -15,7 +15,7 @@ import numpy as np
 from postproc import oedometer as oe
 from postproc.report import done_line, write_report
 
-from . import calibration, packing, stages, undrained
+from . import calibration, grid_stages, packing, stages, undrained
 from .protocol import CALIBRATED, SEATED, Step, protocol, start_of
 from .records import Calibration, Drained, Record, RunInfo, Seated, Stage, Undrained
 from .rundir import RunDirectory, RunExistsError
@@ -92,6 +92,8 @@ def _secant_m_v(ctx: RunContext, k: int) -> float:
 def _undrained(step: Step):
     def compute(ctx: RunContext) -> Undrained:
         r, k = ctx.records, step.index
+        if ctx.system.grid_field:
+            return grid_stages.grid_undrained(ctx.system, step, r[SEATED], r[CALIBRATED])
         if ctx.system.springs:
             return undrained.springs_undrained(ctx.system, step, r[SEATED], r[CALIBRATED])
         before = r[ctx.steps[k - 2].drained] if k > 1 else None
@@ -102,6 +104,11 @@ def _undrained(step: Step):
 
 def _undrained_done(ctx: RunContext, u: Undrained) -> str:
     prefix = _prefix(ctx, u.step)
+    if ctx.scene.fluid.grid:
+        p = np.asarray(u.nodal_pressure_pa)
+        return (f"{prefix}undrained: {u.sigma_from_pa / 1e3:g} -> {u.sigma_to_pa / 1e3:g} kPa, the field's nodes "
+                f"{p.min() / u.increment_pa:.5f} to {p.max() / u.increment_pa:.5f} of the increment (centre "
+                f"{u.p_center_pa / u.increment_pa:.5f}) in {u.iterations} trials, balance {u.model['stop']}")
     if ctx.scene.water.model == "springs":
         return (f"{prefix}undrained: K_w = {u.k_w_undrained_n_m:.4g} N/m "
                 f"({u.k_w_undrained_n_m / ctx.system.stiffness.ball_n_m:.1f} K_ball), u/increment = "
@@ -121,7 +128,9 @@ def _stage(step: Step, index: int):
         und = r[step.undrained]
         previous = r.get(step.stage(index - 1)) if index > 1 else None
         dump = ctx.run.dump_path(step.stage(index), len(ctx.steps)) if s.output.dump else None
-        if step.pore_pressure == "darcy":
+        if s.fluid.grid:
+            run = grid_stages.grid_darcy_stage if step.pore_pressure == "darcy" else grid_stages.grid_terzaghi_stage
+        elif step.pore_pressure == "darcy":
             run = stages.darcy_stage
         else:
             run = stages.field_stage if s.water.model == "pressure" else stages.dissipate_stage
@@ -131,6 +140,10 @@ def _stage(step: Step, index: int):
 
 def _stage_done(ctx: RunContext, stage: Stage) -> str:
     head = f"{_prefix(ctx, stage.step)}stage {stage.stage}"
+    if stage.water_model == "grid":
+        terz = "" if np.isnan(stage.U_terzaghi) else f" (Terzaghi {stage.U_terzaghi:.4f})"
+        return (f"{head}: t = {stage.time_s:.4g} s, U = {stage.U_dem:.4f}{terz}, p centre {stage.p_center_pa:.5g} Pa, "
+                f"{stage.iterations} equilibria, {stage.dem_steps} steps, balance {stage.model['stop']}")
     if stage.mode == "darcy":
         worst = max(abs(l.u_ratio - l.u_target_ratio) for l in stage.layers)
         terz = "" if np.isnan(stage.U_terzaghi) else f" (Terzaghi {stage.U_terzaghi:.4f}, layers within {worst:.4f} u0)"

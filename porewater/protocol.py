@@ -25,12 +25,15 @@ SEATED, CALIBRATED = "seated", "calibrated"
 @dataclass(frozen=True, kw_only=True)
 class Face:
     """What one wall does during a step."""
-    mode: Literal["fixed", "servo"] = "fixed"
-    stress_pa: float | None = None  # servo: the total normal stress held (Pa)
+    mode: Literal["fixed", "servo", "force"] = "fixed"
+    stress_pa: float | None = None  # servo: the total normal stress held (Pa); force: the stress whose force
+    # on the face's area when the face is set is held
     drained: bool = False  # the pore water leaves through it (p = 0 there); else sealed
 
     def command(self, wall: str) -> str:
         """fix oedometer's fix_modify for this face (docs/plugin.md)."""
+        if self.mode == "force":
+            return f"servo_force {wall} {self.stress_pa}"
         return f"servo {wall} {self.stress_pa}" if self.mode == "servo" else f"fixed {wall}"
 
 
@@ -95,11 +98,21 @@ class Step:
 
 
 def oedometer_faces(scene: Scene, sigma_pa: float) -> tuple[Face, ...]:
-    """The oedometer's faces: lateral walls and base fixed, the top servoed to sigma_pa; the z
-    faces drained as fluid.drainage says, the lateral ones sealed."""
-    drainage = scene.fluid.drainage
-    top, bottom = drainage in ("top", "both"), drainage in ("bottom", "both")
-    return (Face(), Face(), Face(), Face(), Face(drained=bottom), Face(mode="servo", stress_pa=sigma_pa, drained=top))
+    """The oedometer's faces: the loaded face (load.face, the top by default) servoed to sigma_pa
+    (or, load.face_control = "force", to the force it makes on its area), load.held_faces at the
+    seating stress, the others fixed; drained as fluid.drained_faces (fluid.drainage) says, the
+    others sealed."""
+    load, drained = scene.load, scene.fluid.drained()
+    faces = []
+    for wall in WALLS:
+        if wall == load.face:
+            mode = "force" if load.face_control == "force" else "servo"
+            faces.append(Face(mode=mode, stress_pa=sigma_pa, drained=wall in drained))
+        elif wall in load.held_faces:
+            faces.append(Face(mode="servo", stress_pa=load.seating_stress_pa, drained=wall in drained))
+        else:
+            faces.append(Face(drained=wall in drained))
+    return tuple(faces)
 
 
 def protocol(scene: Scene) -> list[Step]:

@@ -58,6 +58,12 @@ class Calibration(Record):
     # darcy with the field on a random sample: S_ij = -dV_i / dp_j measured dry (m3/Pa), the
     # finite-volume reference's consistent storage (docs/method.md s.8)
     storage_m3_pa: list[list[float]] = field(default_factory=list)
+    # the grid's field (docs/method.md s.11): the dry skeleton's Young's modulus and Poisson's ratio
+    # with the protocol's boundaries (plane strain, held faces: Mandel), and a 1D grid's storage
+    # S_ij = -dV_i / dp_j measured dry (m3/Pa, the reference's)
+    youngs_modulus_pa: float = float("nan")
+    poisson_ratio: float = float("nan")
+    grid_storage_m3_pa: list[list[float]] = field(default_factory=list)
 
 
 @dataclass(kw_only=True)
@@ -91,6 +97,9 @@ class Undrained(Record):
     response: dict = field(default_factory=dict)  # schedule: balance.Model measured here
     rattlers: int = 0  # grains left out of the bands at activation (the field)
     response_steps: int = 0  # DEM steps of the finite differences (in dem_steps too)
+    nodal_pressure_pa: list[float] = field(default_factory=list)  # the grid's field (s.11)
+    grid_box_m: list[float] = field(default_factory=list)  # the grid's bounds at this state
+    p_center_pa: float = float("nan")  # the field at the box's centre
 
 
 @dataclass(kw_only=True)
@@ -138,6 +147,9 @@ class Stage(Record):
     layers: list[Layer] = field(default_factory=list)
     jacobian: list[list[float]] = field(default_factory=list)  # terzaghi, springs: the layer solver's
     model: dict = field(default_factory=dict)  # darcy: the balance's response model
+    nodal_pressure_pa: list[float] = field(default_factory=list)  # the grid's field (s.11)
+    grid_box_m: list[float] = field(default_factory=list)  # the grid's bounds at the stage's end
+    p_center_pa: float = float("nan")  # the field at the box's centre
 
     @classmethod
     def from_dict(cls, data: dict) -> "Stage":
@@ -148,7 +160,7 @@ class Stage(Record):
     def row(self) -> dict:
         """stages.csv's row: everything but the layers and the solver's Jacobian."""
         d = asdict(self)
-        for name in ("layers", "jacobian", "model"):
+        for name in ("layers", "jacobian", "model", "nodal_pressure_pa", "grid_box_m"):
             d.pop(name)
         return d
 

@@ -285,6 +285,15 @@ class Load(_Section):
     step_final_degree: float = key(
         0.999, "schedule: Terzaghi's U (Eq 44) at a step's last time from the step's c_v estimate; the times are "
         "log-spaced between", ge=0.99, lt=1)
+    face: Literal["xlo", "xhi", "ylo", "yhi", "zlo", "zhi"] = key(
+        "zhi", "the loaded face: servoed to seating + increment in the undrained loading and held there (the "
+        "oedometer on its side: xhi), its opposite face fixed")
+    held_faces: list[Literal["xlo", "xhi", "ylo", "yhi", "zlo", "zhi"]] = key(
+        [], "faces held at the seating (confining) total stress through the protocol instead of fixed (Mandel's "
+        "drained sides)")
+    face_control: Literal["stress", "force"] = key(
+        "stress", "the loaded face holds its total stress, or the total force that stress makes on its area at "
+        "the undrained loading's start (a rigid plate under a constant load: Mandel)")
 
     @model_validator(mode="after")
     def _steps_change(self):
@@ -299,18 +308,55 @@ class Load(_Section):
 
 
 Permeability = Annotated[float, Field(gt=0)]
+FaceName = Literal["xlo", "xhi", "ylo", "yhi", "zlo", "zhi"]
 
 
 class Fluid(_Section):
-    permeability_m_s: Permeability | list[Permeability] = key(
+    permeability_m_s: Permeability | list[Permeability] | Path = key(
         description="hydraulic conductivity k (Tables 2, 4): one value, or one per layer, layer 1 (the top) "
-        "first (a layered soil; darcy mode only)", unit="m/s")
+        "first (a layered soil; darcy mode only); with fluid.grid_cells one per z cell, top first, or a file "
+        "(.npy of shape grid_cells, or text of nx ny nz values in x, y, z order; a relative path is from the "
+        "scene file's folder)", unit="m/s")
     drainage: Literal["top", "bottom", "both"] = key(
         "top", "drained face(s): top, bottom or both (double drainage: drainage path H/2, Eq 41)")
     water_compressibility_m2_n: float = key(description="compressibility of water C_w (Tables 1, 3)",
                                             unit="m2/N", gt=0)
     water_unit_weight_n_m3: float = key(description="unit weight of water gamma_w (Tables 2, 4)",
                                         unit="N/m3", gt=0)
+    grid_cells: tuple[Count, Count, Count] | None = key(
+        None, "the pore pressure as a field on a grid of nx x ny x nz cells spanning the walls (docs/method.md "
+        "s.11; water.model = \"pressure\"); without it, the layers of dissipation.layers (s.7)")
+    grid_shape: Literal["q1", "quadratic"] = key(
+        "q1", "grid: shape functions, trilinear (q1, nodal values) or quadratic B-splines (C1)")
+    grain_average: bool = key(True, "grid: the pressure gradient a grain feels averaged over the cube of its "
+                              "volume (no jump as it crosses a cell face), else taken at its centre")
+    drained_boundary: Literal["wall", "grain_centres"] = key(
+        "grain_centres", "grid: where a drained face holds p = 0: at the wall, or at the centres of the grains "
+        "against it (the grid inset by the mean radius; the wall feels p there, 0; docs/method.md s.11)")
+    face_loads: Literal["consistent", "exact"] = key(
+        "consistent", "grid: each wall's load int p dA plus what the grains' quadrature leaves of each node's "
+        "gradient (the field's net force on grains and walls zero for every p), or int p dA alone "
+        "(docs/method.md s.11)")
+    drained_faces: list[FaceName] | None = key(
+        None, "grid: the faces the water leaves through (p = 0), any of xlo xhi ylo yhi zlo zhi; default "
+        "fluid.drainage's (top: zhi, bottom: zlo, both)")
+    drain_xy_m: list[tuple[float, float]] | None = key(
+        None, "grid: vertical line drains held at p = 0 through the whole height, each at (x, y) from the "
+        "walls' xlo, ylo before seating, on a node column (q1); its effective radius is 0.1146 cell widths "
+        "(docs/method.md s.11)", unit="m")
+    density_kg_m3: float | None = key(
+        None, "the pore water's density: with gravity the skeleton carries its buoyant weight (rho_s - rho_w) V g "
+        "and the field is the excess pore pressure", unit="kg/m3", gt=0)
+
+    @property
+    def grid(self) -> bool:
+        return self.grid_cells is not None
+
+    def drained(self) -> list[str]:
+        """The drained faces (fluid.drained_faces, or fluid.drainage's)."""
+        if self.drained_faces is not None:
+            return list(self.drained_faces)
+        return {"top": ["zhi"], "bottom": ["zlo"], "both": ["zlo", "zhi"]}[self.drainage]
 
 
 class Water(_Section):
@@ -321,7 +367,8 @@ class Water(_Section):
 
 
 class Dissipation(_Section):
-    layers: int = key(description="layers of equal thickness, layer 1 at the top (Figs 12, 17)", ge=1)
+    layers: int | None = key(None, "layers of equal thickness, layer 1 at the top (Figs 12, 17); required "
+                             "without fluid.grid_cells", ge=1)
     times_s: list[Annotated[float, Field(gt=0)]] | None = key(
         None, "stage times after the undrained loading (required without load.schedule_pa; a schedule's steps take "
         "their own)", unit="s", min_length=1)
@@ -413,11 +460,17 @@ class Scene(_Section):
     @model_validator(mode="after")
     def _geometry(self):
         rows = self.packing.rows
-        if self.dissipation.layers > rows:
+        if self.fluid.grid:
+            from .field import check_grid
+
+            check_grid(self)
+        elif self.dissipation.layers is None:
+            raise ValueError("dissipation.layers: missing value (required without fluid.grid_cells)")
+        elif self.dissipation.layers > rows:
             raise ValueError(f"dissipation.layers = {self.dissipation.layers} exceeds the {rows} particle rows")
         k = self.fluid.permeability_m_s
         d = self.dissipation
-        if isinstance(k, list):
+        if isinstance(k, list) and not self.fluid.grid:
             if len(k) != d.layers:
                 raise ValueError(f"fluid.permeability_m_s has {len(k)} values for dissipation.layers = {d.layers}: "
                                  "give one value, or one per layer")
@@ -461,12 +514,17 @@ class Scene(_Section):
         return self.packing.n_particles
 
     def permeability_layers(self) -> list[float]:
-        """k per layer, layer 1 on top."""
+        """k per layer, layer 1 on top (per z cell with a grid; a file's field: not layers)."""
         k = self.fluid.permeability_m_s
-        return list(k) if isinstance(k, list) else [k] * self.dissipation.layers
+        if isinstance(k, Path):
+            raise ValueError("fluid.permeability_m_s is a file: a field, not layers")
+        n = self.fluid.grid_cells[2] if self.fluid.grid else self.dissipation.layers
+        return list(k) if isinstance(k, list) else [k] * n
 
     def consolidation_coefficient(self, m_v_m2_n: float) -> float:
         """c_v = k / (m_v gamma_w) (Eq 41); NaN for a layered permeability (no single c_v)."""
+        if isinstance(self.fluid.permeability_m_s, Path):
+            return float("nan")
         k = self.permeability_layers()
         if len(set(k)) > 1:
             return float("nan")
@@ -640,6 +698,9 @@ def load_scene(scene: str | Path, overrides: list[str] = ()) -> Scene:
     packing = data.get("packing")
     if isinstance(packing, dict) and isinstance(packing.get("data_file"), str):
         packing["data_file"] = str((path.parent / packing["data_file"]).resolve())
+    fluid = data.get("fluid")
+    if isinstance(fluid, dict) and isinstance(fluid.get("permeability_m_s"), str):
+        fluid["permeability_m_s"] = str((path.parent / fluid["permeability_m_s"]).resolve())
     try:
         return Scene.model_validate(data)
     except ValidationError as exc:

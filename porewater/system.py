@@ -16,11 +16,12 @@ from postproc.files import write_json
 from . import contacts
 from .building import Building
 from .engine import WALLS, Engine, EngineError
+from .field_system import FieldSystem
 from .measures import Measures
 from .scene import Scene
 
 
-class OedometerSystem(Building, Measures):
+class OedometerSystem(Building, Measures, FieldSystem):
     """One scene's LAMMPS system. Checkpoints go to state_dir (rank 0 writes)."""
 
     def __init__(self, scene: Scene, state_dir: Path, log_file: Path | None = None):
@@ -96,9 +97,14 @@ class OedometerSystem(Building, Measures):
         e.fragment("water_properties")
         self.set_contacts(s.contact.friction if friction is None else friction)
         if s.load.gravity_m_s2 > 0:  # a scene without gravity gets no gravity fix
-            e.fragment("gravity", gravity_m_s2=s.load.gravity_m_s2, density_kg_m3=s.packing.density_kg_m3)
-        e.fragment("pressure", layers=s.dissipation.layers)  # the layers' boundaries (and field)
-        self._apply_band_exclusion()
+            # with the pore water's density the skeleton carries its buoyant weight (the field is the excess)
+            density = s.packing.density_kg_m3 - (s.fluid.density_kg_m3 or 0.0)
+            e.fragment("gravity", gravity_m_s2=s.load.gravity_m_s2, density_kg_m3=density)
+        if self.grid_field:
+            self.define_field()  # the grid's field (docs/method.md s.11)
+        else:
+            e.fragment("pressure", layers=s.dissipation.layers)  # the layers' boundaries (and field)
+            self._apply_band_exclusion()
         e.fragment("walls", **dict(zip(WALLS, walls)), kn_contact=self.stiffness.ball_wall_n_m,
                    wall_water=self.stiffness.wall_water_option(), gain=s.dem.servo_gain,
                    vmax=1e-3 * self.radius_m / self.timestep(0.0), check_every=s.dem.check_every)

@@ -24,13 +24,17 @@ from .chain import row_layers
 from .files import write_csv, write_json
 
 # columns that only some modes fill: left out of the CSVs where every row is empty
-OPTIONAL_STAGE_COLUMNS = ("drained_volume_m3", "balance_residual_m3")
+OPTIONAL_STAGE_COLUMNS = ("drained_volume_m3", "balance_residual_m3", "p_center_pa")
 OPTIONAL_LAYER_COLUMNS = ("volume_m3", "drained_volume_m3", "u_vertical_pa")
 
 
 def write_report(data) -> dict:
     """Every output of a run whose phases are done; returns the summary."""
     steps = protocol(data.scene)
+    if data.scene.fluid.grid:  # the grid's field (docs/method.md s.11)
+        from .field_report import write_grid_report
+
+        return write_grid_report(data, steps[0])
     if steps[0].drained_end:  # an oedometer test
         from .steps_report import write_schedule_report
 

@@ -1,0 +1,231 @@
+"""A protocol step on the grid's field (docs/method.md s.11): the undrained loading and the
+stages, each a function from the system and the records it needs to its own record, each
+restoring the checkpoint it starts from and ending in verified equilibrium and a checkpoint.
+
+- undrained: every face sealed, the load applied, the nodal pressures solved so that each node's
+  pore-volume change is the water's own compression (the balance with dt = 0);
+- darcy: one theta-step of Darcy flow on the grid solved with the DEM (porewater.coupling);
+- terzaghi: Terzaghi's p(z, t) prescribed at the nodes (only the skeleton is tested).
+
+The trial is the DEM's contract (as porewater.trial's): restore when asked, set the nodal
+pressures, equilibrate, measure the nodes' volume changes since the step's start."""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from postproc import mandel, terzaghi
+
+from . import coupling
+from .protocol import SEATED, Step
+from .records import Calibration, Stage, Undrained
+
+ANDERSON_DEPTH = 5  # Anderson mixing on the fixed-stress map (docs/method.md s.11)
+
+
+class GridTrial:
+    """restore (every trial after the first, when asked; the step's faces set again) -> set the
+    nodal pressures -> equilibrate -> the nodes' pore-volume increase since the restore (m3)."""
+
+    def __init__(self, system, label: str, start: str | None, restore_each: bool, faces):
+        self.system, self.label, self.start, self.restore_each, self.faces = system, label, start, restore_each, faces
+        self.trials = 0
+        self.steps = 0
+
+    def __call__(self, p_pa) -> np.ndarray:
+        s = self.system
+        if self.trials and self.restore_each:
+            s.restore(self.start)
+            s.set_faces(self.faces)
+        self.trials += 1
+        s.set_nodal_pressures(p_pa)
+        self.steps += s.equilibrate(f"{self.label}, trial {self.trials}")
+        return s.volume_changes()
+
+
+def load_axis(scene) -> int:
+    """The axis of the loaded face (load.face): the one the sample settles along."""
+    return ("xlo", "xhi", "ylo", "yhi", "zlo", "zhi").index(scene.load.face) // 2
+
+
+def length(walls_m, axis: int) -> float:
+    return float(walls_m[2 * axis + 1] - walls_m[2 * axis])
+
+
+def analytic(scene) -> str:
+    """The closed form a grid scene is checked against: mandel (held faces), barron (drains),
+    terzaghi (drained faces on the load axis only), or none."""
+    f, axis = scene.fluid, load_axis(scene)
+    if scene.load.held_faces:
+        return "mandel"
+    if f.drain_xy_m:
+        return "barron"
+    drained = f.drained()
+    if drained and all(("xlo", "xhi", "ylo", "yhi", "zlo", "zhi").index(face) // 2 == axis for face in drained):
+        return "terzaghi"
+    return "none"
+
+
+def drainage_path(scene, walls_m) -> float:
+    """Terzaghi's d: the sample's length along the load axis, halved when both its faces drain."""
+    both = len(scene.fluid.drained()) == 2
+    return length(walls_m, load_axis(scene)) / (2 if both else 1)
+
+
+def undrained_guess(scene, calibration: Calibration, d_sigma: float) -> float:
+    """The undrained pressure of a uniform linear skeleton: B d_sigma in 1D (B with m_v, Eq 23);
+    Mandel's p0 = B (1 + nu_u) d_sigma / 3 with the plane-strain nu and B with C_s."""
+    if analytic(scene) == "mandel" and np.isfinite(calibration.poisson_ratio):
+        nu_u = mandel.undrained_poisson_ratio(calibration.poisson_ratio, calibration.b_value)
+        return calibration.b_value * (1 + nu_u) * d_sigma / 3
+    return calibration.b_value_1d * d_sigma
+
+
+def _balance_scale(system, grid, m_v_m2_n: float, u_pa: float) -> np.ndarray:
+    """A node's residual that counts as 1: m_v V_i u_i (V_i = int N_i dV)."""
+    return system.scene.dissipation.balance_tolerance * m_v_m2_n * grid.node_volumes_m3() * abs(u_pa)
+
+
+def grid_undrained(system, step: Step, seated, calibration: Calibration) -> Undrained:
+    """Seated state -> the step's faces (the load) with every face sealed: the nodal pressures
+    solved so that D_i = the water's own compression (dt = 0), to the balance tolerance."""
+    t0 = time.perf_counter()
+    s, model = system.scene, system.field_model
+    system.restore(SEATED)
+    system.phase = f"step {step.index} undrained"
+    system.set_faces(step.faces)
+    walls0 = np.asarray(seated.walls_m)
+    grid = model.grid(walls0)
+    flow = model.flow(grid, drained=False)
+    d_sigma = step.increment_pa
+    guess = undrained_guess(s, calibration, d_sigma)
+    m_v, n = calibration.m_v_m2_n, calibration.porosity
+    balance = coupling.CoupledStep(flow, model.water_storage(grid, n), model.skeleton_storage(grid, m_v),
+                                   np.zeros(grid.n_nodes), 0.0, 1.0, np.zeros(grid.n_nodes))
+    trial = GridTrial(system, f"step {step.index} undrained field", SEATED, False, step.faces)
+    sol = coupling.solve_step(balance, trial, _balance_scale(system, grid, m_v, guess) / s.dissipation.balance_tolerance,
+                              s.dissipation.balance_tolerance, s.undrained.max_iterations,
+                              start_p_pa=np.full(grid.n_nodes, guess), anderson_depth=ANDERSON_DEPTH)
+    w = system.walls()
+    axis = load_axis(s)
+    grid_now = model.grid(w["position_m"])
+    u_mean = float(grid.node_volumes_m3() @ sol.p_pa / grid.volume_m3)
+    increment = float(0.5 * ((w["stress_pa"] - np.asarray(seated.stress_pa))[2 * axis:2 * axis + 2]).sum())
+    size = length(w["position_m"], axis)
+    record = Undrained(step=step.index, k_w_undrained_n_m=0.0, u_initial_pa=u_mean, u_measured_pa=u_mean,
+                       increment_pa=increment, height_m=size, walls_m=list(w["position_m"]), layer_u_pa=[],
+                       porosity=system.porosity(w["position_m"]), iterations=sol.trials, dem_steps=trial.steps,
+                       wall_s=time.perf_counter() - t0, c_v_m2_s=s.consolidation_coefficient(m_v),
+                       s_final_m=terzaghi.final_settlement(m_v, u_mean, size),
+                       model={"carried_m3": sol.residual_m3.tolist(), "stop": sol.stop, "history": sol.history},
+                       sigma_from_pa=step.sigma_from_pa, sigma_to_pa=step.sigma_to_pa, times_s=list(step.times_s),
+                       balance_porosity=n, balance_m_v_m2_n=m_v, nodal_pressure_pa=sol.p_pa.tolist(),
+                       grid_box_m=list(map(float, np.r_[grid_now.lo_m, grid_now.lo_m + grid_now.lengths_m][[0, 3, 1, 4, 2, 5]])),
+                       p_center_pa=model.centre_value(grid_now, sol.p_pa))
+    system.checkpoint(step.undrained)
+    return record
+
+
+def _box_list(grid) -> list[float]:
+    hi = grid.lo_m + grid.lengths_m
+    return [float(v) for pair in zip(grid.lo_m, hi) for v in pair]
+
+
+def _start(und: Undrained, previous: Stage | None):
+    """(t_old, p_old, the residual carried, the volume drained so far) of a stage."""
+    if previous is None:
+        return 0.0, np.asarray(und.nodal_pressure_pa), np.asarray(und.model["carried_m3"]), 0.0
+    return (previous.time_s, np.asarray(previous.nodal_pressure_pa), np.asarray(previous.model["carried_m3"]),
+            previous.drained_volume_m3)
+
+
+def _comparison(system, und: Undrained, time_s: float):
+    """Terzaghi's T_v (Eq 41) and U (Eq 44) where the scene is Terzaghi's (NaN else)."""
+    s = system.scene
+    if analytic(s) != "terzaghi" or not np.isfinite(und.c_v_m2_s):
+        return float("nan"), float("nan")
+    tv = float(terzaghi.time_factor(time_s, und.c_v_m2_s, drainage_path(s, und.walls_m)))
+    return tv, float(terzaghi.degree_of_consolidation(tv))
+
+
+def _record(system, step, index, time_s, und, sol_p, trials, steps, t0, **extra) -> Stage:
+    s, model = system.scene, system.field_model
+    w = system.walls()
+    axis = load_axis(s)
+    settlement = und.height_m - length(w["position_m"], axis)
+    tv, u_terz = _comparison(system, und, time_s)
+    grid = model.grid(w["position_m"])
+    return Stage(step=step.index, stage=index, time_s=time_s, time_factor=tv, settlement_m=settlement,
+                 settlement_terzaghi_m=und.s_final_m * u_terz, U_dem=settlement / und.s_final_m, U_terzaghi=u_terz,
+                 iterations=trials, dem_steps=steps, wall_s=time.perf_counter() - t0,
+                 unbalanced_ratio=w["unbalanced_ratio"], servo_error=w["servo_error"], timestep_s=system.dt,
+                 layers=[], water_model="grid", nodal_pressure_pa=[float(v) for v in sol_p], grid_box_m=_box_list(grid),
+                 p_center_pa=model.centre_value(grid, sol_p), **extra)
+
+
+def grid_darcy_stage(system, step: Step, index: int, time_s: float, und: Undrained, previous: Stage | None,
+                     dump_path=None) -> Stage:
+    """One theta-step of Darcy flow on the grid from the previous stage (or the undrained state),
+    solved with the DEM by the fixed-stress split (porewater.coupling)."""
+    t0 = time.perf_counter()
+    s, model, d = system.scene, system.field_model, system.scene.dissipation
+    checkpoint = step.stage_start(index)
+    system.restore(checkpoint)
+    system.set_faces(step.faces)
+    t_old, p_old, carried, drained_before = _start(und, previous)
+    grid = model.grid(system.walls()["position_m"])
+    flow = model.flow(grid)
+    m_v = und.balance_m_v_m2_n
+    balance = coupling.CoupledStep(flow, model.water_storage(grid, und.balance_porosity),
+                                   model.skeleton_storage(grid, m_v), p_old, time_s - t_old, d.theta, carried)
+    trial = GridTrial(system, f"step {step.index} stage {index} (t = {time_s:g} s)", checkpoint,
+                      d.trial_start == "stage", step.faces)
+    sol = coupling.solve_step(balance, trial, _balance_scale(system, grid, m_v, und.u_initial_pa) / d.balance_tolerance,
+                              d.balance_tolerance, d.max_iterations, start_dv_m3=np.zeros(grid.n_nodes),
+                              anderson_depth=ANDERSON_DEPTH)
+    drained = drained_before + float(balance.outflow_m3(sol.p_pa)[flow.free].sum())
+    stage = _record(system, step, index, time_s, und, sol.p_pa, sol.trials, trial.steps, t0, mode="darcy",
+                    theta=d.theta, drained_volume_m3=drained, balance_residual_m3=float(sol.residual_m3.sum()),
+                    model={"carried_m3": sol.residual_m3.tolist(), "stop": sol.stop, "history": sol.history})
+    if dump_path is not None:
+        system.dump(dump_path, None, None, time_s)
+    system.checkpoint(step.stage(index))
+    return stage
+
+
+def terzaghi_nodal_ratio(system, grid, time_s: float, und: Undrained) -> np.ndarray:
+    """Terzaghi's u/u0 (Eq 40) at the nodes (Q1) of the grid's own column: depth from its drained z
+    face(s), T_v = c_v t / d^2 with d the grid's drainage path (the inset boundary when the drained
+    face sits at the grains' centres)."""
+    drained = system.scene.fluid.drained()
+    z = grid.node_positions_m()[:, 2]
+    lo, hi = grid.lo_m[2], grid.lo_m[2] + grid.lengths_m[2]
+    if drained == ["zlo"]:
+        depth, path = z - lo, hi - lo
+    else:
+        depth, path = hi - z, (hi - lo) / (2 if len(drained) == 2 else 1)
+    tv = float(terzaghi.time_factor(time_s, und.c_v_m2_s, path))
+    return np.array([terzaghi.pore_pressure_ratio(min(dz / path, 2.0), tv) for dz in depth])
+
+
+def grid_terzaghi_stage(system, step: Step, index: int, time_s: float, und: Undrained, previous: Stage | None,
+                        dump_path=None) -> Stage:
+    """terzaghi mode on the grid: the nodal pressures set to Terzaghi's p(z, t) of the grid's column
+    times the undrained ones, and the skeleton brought to equilibrium once."""
+    t0 = time.perf_counter()
+    model = system.field_model
+    system.restore(step.stage_start(index))
+    system.set_faces(step.faces)
+    grid = model.grid(system.walls()["position_m"])
+    if model.degree != 1:
+        raise ValueError("dissipation.mode = \"terzaghi\" on a grid prescribes nodal values: fluid.grid_shape = \"q1\"")
+    p = np.asarray(und.nodal_pressure_pa) * terzaghi_nodal_ratio(system, grid, time_s, und)
+    trial = GridTrial(system, f"stage {index} (t = {time_s:g} s)", None, False, step.faces)
+    trial(p)
+    stage = _record(system, step, index, time_s, und, p, 1, trial.steps, t0, mode="terzaghi",
+                    model={"carried_m3": [0.0] * grid.n_nodes, "stop": "prescribed"})
+    if dump_path is not None:
+        system.dump(dump_path, None, None, time_s)
+    system.checkpoint(step.stage(index))
+    return stage

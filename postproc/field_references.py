@@ -1,0 +1,233 @@
+"""The references of a run on the grid's field (docs/method.md s.11), LAMMPS-free, from its
+records: the same grid's linear model (the same discretisation, theta and times, its own
+undrained state), the closed forms (Terzaghi, Mandel, Barron), the field table and its VTK files.
+
+The linear model per scene:
+- oedometer-like (a drained face, a drain): dV = S (p - d_sigma) from the seated state (at p =
+  d_sigma everywhere the skeleton keeps its stresses), S the 1D grid's storage measured on the dry
+  sample (its symmetric part) or m_v M; undrained (S + C) p0 = S d_sigma 1, then
+  (S + C + theta dt K) p = (S + C) p_old - (1 - theta) dt K p_old on the free nodes; the
+  settlement 1^T S (p0 - p) / A;
+- Mandel: postproc.mandel_grid's plane-strain skeleton (E, nu of the calibration) on the run's
+  grid, V(p) = A p + v0 linear, solved directly."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from porewater.grid_stages import analytic, drainage_path, load_axis
+
+from . import barron, mandel, terzaghi
+from .finite_volume import symmetric_part
+from .grid_flow import drain_equivalent_radius_m, mass
+from .mandel_grid import MandelSkeleton
+
+
+@dataclass
+class Reference:
+    kind: str
+    settlement_m: np.ndarray
+    p_center_pa: np.ndarray
+    p0_pa: np.ndarray
+
+
+@dataclass
+class Closed:
+    kind: str
+    columns: dict = field(default_factory=dict)  # stages.csv's analytic columns
+    summary: dict = field(default_factory=dict)
+    s_final_m: float | None = None
+
+
+def _steps(flow, a, water, p0, times_s, theta: float):
+    """p at each time from p0: (A + C + theta dt K) p = (A + C) p_old - (1 - theta) dt K p_old."""
+    import scipy.sparse as sp
+    from scipy.sparse.linalg import spsolve
+
+    k, free = flow.conductance_matrix, flow.free
+    ac = sp.csr_matrix(a) + water
+    out, p, t_old = [], np.asarray(p0, float), 0.0
+    for t in times_s:
+        dt = t - t_old
+        lhs = (ac + theta * dt * k).tocsr()[free][:, free]
+        rhs = (ac @ p - (1 - theta) * dt * (k @ flow.held(p)))[free]
+        p = np.zeros_like(p)
+        p[free] = np.atleast_1d(spsolve(lhs.tocsc(), rhs))
+        out.append(p)
+        t_old = t
+    return out
+
+
+def mandel_skeleton(model, calibration, und):
+    grid = model.grid(und.walls_m)
+    e, nu = calibration.youngs_modulus_pa, calibration.poisson_ratio
+    return grid, MandelSkeleton(grid, e / (2 * (1 + nu)), nu, und.increment_pa)
+
+
+def same_discretisation(scene, model, calibration, und, times_s) -> Reference | None:
+    kind = analytic(scene)
+    theta = scene.dissipation.theta
+    if kind == "mandel":
+        grid, sk = mandel_skeleton(model, calibration, und)
+        if not np.isfinite(sk.shear_modulus_pa):
+            return None
+        m = mass(grid).toarray()
+        n_vol = grid.node_volumes_m3()
+        v0 = sk.volumes(np.zeros(grid.n_nodes), m)
+        a = np.column_stack([sk.volumes(np.eye(grid.n_nodes)[j], m) - v0 for j in range(grid.n_nodes)])
+        water = model.water_storage(grid, calibration.porosity)
+        p0 = np.linalg.solve(a + water.toarray(), -v0)
+        ps = _steps(model.flow(grid), a, water, p0, times_s, theta)
+        eps0 = sk.vertical_strain(p0)
+        settle = np.array([und.height_m * (eps0 - sk.vertical_strain(p)) for p in ps])
+        del n_vol
+        return Reference("mandel_grid (E, nu, the run's grid)", settle, np.array([model.centre_value(grid, p) for p in ps]), p0)
+    grid = model.grid(und.walls_m)
+    if calibration.grid_storage_m3_pa and len(calibration.grid_storage_m3_pa) == grid.n_nodes:
+        s, label = symmetric_part(np.asarray(calibration.grid_storage_m3_pa)), "the dry sample's measured storage"
+    else:
+        s, label = calibration.m_v_m2_n * mass(grid).toarray(), "m_v M (the dry m_v)"
+    water = model.water_storage(grid, calibration.porosity)
+    d_sigma = scene.load.stress_increment_pa
+    p0 = np.linalg.solve(s + water.toarray(), s @ np.full(grid.n_nodes, d_sigma))
+    ps = _steps(model.flow(grid), s, water, p0, times_s, theta)
+    axis = load_axis(scene)
+    area = np.prod([und.walls_m[2 * a + 1] - und.walls_m[2 * a] for a in range(3) if a != axis])
+    settle = np.array([np.sum(s @ (p0 - p)) / area for p in ps])
+    return Reference(label, settle, np.array([model.centre_value(grid, p) for p in ps]), p0)
+
+
+def mandel_parameters(scene, calibration, und) -> dict:
+    """G, nu, B (of the model: 1 / (1 + n C_w K_dr), K_dr = E / (3 (1 - 2 nu))), nu_u, c, a, p0."""
+    e, nu = calibration.youngs_modulus_pa, calibration.poisson_ratio
+    k_dr = e / (3 * (1 - 2 * nu))
+    b = 1.0 / (1.0 + calibration.porosity * scene.fluid.water_compressibility_m2_n * k_dr)
+    g = e / (2 * (1 + nu))
+    nu_u = mandel.undrained_poisson_ratio(nu, b)
+    k = float(np.asarray(scene.fluid.permeability_m_s, float).mean()) if not isinstance(
+        scene.fluid.permeability_m_s, Path) else float("nan")
+    c = mandel.consolidation_coefficient(k, scene.fluid.water_unit_weight_n_m3, g, nu, b)
+    a = 0.5 * (und.walls_m[1] - und.walls_m[0])
+    return {"shear_modulus_pa": g, "nu": nu, "b": b, "nu_u": nu_u, "c_m2_s": c, "half_width_m": a,
+            "p0_pa": mandel.initial_pressure_pa(und.increment_pa, nu, b)}
+
+
+def closed_form(scene, model, calibration, und, times_s) -> Closed | None:
+    kind = analytic(scene)
+    t = np.asarray(times_s, float)
+    if kind == "terzaghi" and np.isfinite(und.c_v_m2_s):
+        d = drainage_path(scene, und.walls_m)
+        tv = terzaghi.time_factor(t, und.c_v_m2_s, d)
+        depth = 0.5 * (und.walls_m[2 * load_axis(scene) + 1] - und.walls_m[2 * load_axis(scene)])
+        ratio = np.array([terzaghi.pore_pressure_ratio(depth / d, v) for v in tv])
+        return Closed(kind, {"p_center_analytic_pa": und.u_initial_pa * ratio})
+    if kind == "mandel" and np.isfinite(calibration.youngs_modulus_pa):
+        mp = mandel_parameters(scene, calibration, und)
+        tf = mandel.time_factor(t, mp["c_m2_s"], mp["half_width_m"])
+        p0 = mp["p0_pa"]
+        centre = p0 * mandel.centre_pressure_ratio(tf, mp["nu"], mp["nu_u"])
+        g, nu, nu_u, s_v, h = mp["shear_modulus_pa"], mp["nu"], mp["nu_u"], und.increment_pa, und.height_m
+        eps_u = mandel.undrained_vertical_strain(s_v, g, nu_u)
+        settle = h * (mandel.vertical_strain(tf, s_v, g, nu, nu_u) - eps_u)
+        s_final = h * (mandel.drained_vertical_strain(s_v, g, nu) - eps_u)
+        peak, t_peak = mandel.mandel_cryer_peak(nu, nu_u)
+        return Closed(kind, {"time_factor_mandel": tf, "p_center_analytic_pa": centre, "settlement_analytic_m": settle},
+                      {"mandel": {**mp, "peak_ratio": peak, "peak_time_factor": t_peak, "b_eq23": calibration.b_value,
+                                  "undrained_strain": eps_u}}, s_final)
+    if kind == "barron" and model.degree == 1 and len(model.drain_fractions) == 1:
+        grid = model.grid(und.walls_m)
+        r_w = drain_equivalent_radius_m(*grid.cell_size_m[:2])
+        area = (und.walls_m[1] - und.walls_m[0]) * (und.walls_m[3] - und.walls_m[2])
+        d_e = 2 * np.sqrt(area / np.pi)
+        n = 0.5 * d_e / r_w
+        c_h = terzaghi.consolidation_coefficient(float(np.mean(model.permeability_m_s)), calibration.m_v_m2_n,
+                                                 scene.fluid.water_unit_weight_n_m3)
+        th = barron.time_factor(t, c_h, d_e)
+        u_h = barron.degree_equal_strain(th, n)
+        return Closed(kind, {"time_factor_barron": th, "U_barron": u_h, "settlement_barron_m": und.s_final_m * u_h},
+                      {"barron": {"drain_radius_m": r_w, "equivalent_diameter_m": d_e, "n": n,
+                                  "mu": barron.mu_equal_strain(n), "c_h_m2_s": c_h}})
+    return None
+
+
+def _values(grid, p) -> np.ndarray:
+    """The field at the nodes (Q1: the nodal values; quadratic: the spline at its Greville points)."""
+    return grid.shape(grid.node_positions_m()) @ np.asarray(p, float)
+
+
+def _analytic_at(scene, und, closed, x, index) -> np.ndarray:
+    """The closed form's p at the points x (N x 3) at stage `index` (1-based; 0: the undrained state)."""
+    kind = closed.kind if closed is not None else None
+    if kind == "mandel":
+        mp = closed.summary["mandel"]
+        if index == 0:
+            return np.full(len(x), mp["p0_pa"])
+        centre = 0.5 * (und.walls_m[0] + und.walls_m[1])
+        xi = np.clip(np.abs(x[:, 0] - centre) / mp["half_width_m"], 0, 1)
+        tf = closed.columns["time_factor_mandel"][index - 1]
+        return mp["p0_pa"] * mandel.pressure_ratio(xi, tf, mp["nu"], mp["nu_u"])
+    if kind == "terzaghi":
+        if index == 0:
+            return np.full(len(x), und.u_initial_pa)
+        axis = load_axis(scene)
+        d = drainage_path(scene, und.walls_m)
+        drained = scene.fluid.drained()
+        lo, hi = und.walls_m[2 * axis], und.walls_m[2 * axis + 1]
+        depth = x[:, axis] - lo if drained == [("xlo", "ylo", "zlo")[axis]] else hi - x[:, axis]
+        tv = float(terzaghi.time_factor(scene_time(closed, index), und.c_v_m2_s, d))
+        return und.u_initial_pa * terzaghi.pore_pressure_ratio(np.clip(depth / d, 0, 2), tv)
+    return np.full(len(x), np.nan)
+
+
+def scene_time(closed, index) -> float:
+    return closed.columns["time_s"][index - 1]
+
+
+def field_table(scene, model, und, stages, closed) -> pd.DataFrame:
+    """stage, time_s, node, x_m, y_m, z_m, p_pa (and p_analytic_pa): stage 0 the undrained state."""
+    if closed is not None:
+        closed.columns.setdefault("time_s", [s.time_s for s in stages])
+    frames = []
+    for index, (box, p, t) in enumerate([(und.grid_box_m, und.nodal_pressure_pa, 0.0)]
+                                        + [(s.grid_box_m, s.nodal_pressure_pa, s.time_s) for s in stages]):
+        grid = model.grid(_walls_of(model, box))
+        x = grid.node_positions_m()
+        frame = pd.DataFrame({"stage": index, "time_s": t, "node": np.arange(grid.n_nodes), "x_m": x[:, 0],
+                              "y_m": x[:, 1], "z_m": x[:, 2], "p_pa": _values(grid, p)})
+        if closed is not None and closed.kind in ("terzaghi", "mandel"):
+            frame["p_analytic_pa"] = _analytic_at(scene, und, closed, x, index)
+        frames.append(frame)
+    if closed is not None:
+        closed.columns.pop("time_s", None)
+    return pd.concat(frames, ignore_index=True)
+
+
+def _walls_of(model, box_m) -> list[float]:
+    """The walls whose grid is box_m (the insets undone)."""
+    return [b - i if k % 2 == 0 else b + i for k, (b, i) in enumerate(zip(box_m, model.insets_m))]
+
+
+def write_vtk(directory: Path, scene, model, und, stages) -> list[Path]:
+    """field/stage_NNN.vtk: each state's field at the nodes as a legacy VTK structured grid
+    (x fastest; stage_000 the undrained state)."""
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for index, (box, p) in enumerate([(und.grid_box_m, und.nodal_pressure_pa)]
+                                     + [(s.grid_box_m, s.nodal_pressure_pa) for s in stages]):
+        grid = model.grid(_walls_of(model, box))
+        nf = grid.functions
+        x = grid.node_positions_m().reshape(*nf, 3).transpose(2, 1, 0, 3).reshape(-1, 3)
+        values = _values(grid, p).reshape(nf).transpose(2, 1, 0).ravel()
+        lines = ["# vtk DataFile Version 3.0", f"porewater field stage {index}", "ASCII", "DATASET STRUCTURED_GRID",
+                 f"DIMENSIONS {nf[0]} {nf[1]} {nf[2]}", f"POINTS {len(x)} double"]
+        lines += [f"{a!r} {b!r} {c!r}" for a, b, c in x.tolist()]
+        lines += [f"POINT_DATA {len(x)}", "SCALARS p_pa double 1", "LOOKUP_TABLE default"]
+        lines += [repr(float(v)) for v in values]
+        path = directory / f"stage_{index:03d}.vtk"
+        path.write_text("\n".join(lines) + "\n")
+        paths.append(path)
+    return paths
