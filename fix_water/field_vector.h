@@ -11,9 +11,10 @@ enum : int {
   FACE_LOAD = 7,       // 6 face loads int_f p dA (N), pushing each wall outward, xlo xhi ylo yhi zlo zhi
   WORK = 13,           // the field's work on grains and faces since the last reset (J)
   NET_FORCE = 14,      // 3 components of the field's net force on the grains at the last step (N)
-  WEIGHT_SUM = 17,     // sum of the grains' weights w_g (m3): the grid's volume
+  WEIGHT_SUM = 17,     // sum of the grains' weights w_g (m3): the walls' box, where the field extends
   GRAINS = 18,         // grains the field acts on
-  SIZE = 18,           // the fixed block; entry SIZE + 1 + i is node i's volume change
+  RAMPING = 19,        // 1 while a pressure change is being ramped in (fix_modify ramp), else 0
+  SIZE = 19,           // the fixed block; entry SIZE + 1 + i is node i's volume change
 };
 }    // namespace FieldVector
 }    // namespace LAMMPS_NS

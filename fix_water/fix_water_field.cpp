@@ -22,11 +22,13 @@ static constexpr double PI = 3.14159265358979323846;
 static const double CUBE_HALF = 0.5 * std::cbrt(4.0 * PI / 3.0);
 
 FixWaterField::FixWaterField(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), id_walls(nullptr), walls(nullptr), nnode(0), average(1), consistent(1),
-    grain_volume_sum(0.0), grains(0.0), have_previous(false), nmax(0), grain_pressure(nullptr)
+    Fix(lmp, narg, arg), id_walls(nullptr), walls(nullptr), nnode(0), average(1), consistent(0), local_weights(1),
+    grain_volume_sum(0.0), grains(0.0), ramp_steps(0), ramp_done(0), have_previous(false), nmax(0),
+    grain_pressure(nullptr)
 {
   int cells[3] = {0, 0, 0}, degree = 1;
   for (int f = 0; f < 6; f++) inset[f] = face_load[f] = 0.0;
+  for (int d = 0; d < 3; d++) centred[d] = 0;
   int iarg = 3;
   while (iarg < narg) {
     if (iarg + 1 >= narg) error->all(FLERR, "fix water/field: keyword {} needs a value", arg[iarg]);
@@ -44,10 +46,22 @@ FixWaterField::FixWaterField(LAMMPS *lmp, int narg, char **arg) :
     } else if (strcmp(arg[iarg], "average") == 0) {
       average = utils::logical(FLERR, arg[iarg + 1], false, lmp);
       iarg += 2;
+    } else if (strcmp(arg[iarg], "weights") == 0) {
+      if (strcmp(arg[iarg + 1], "local") == 0) local_weights = 1;
+      else if (strcmp(arg[iarg + 1], "uniform") == 0) local_weights = 0;
+      else error->all(FLERR, "fix water/field: weights must be local or uniform, not {}", arg[iarg + 1]);
+      iarg += 2;
     } else if (strcmp(arg[iarg], "loads") == 0) {
       if (strcmp(arg[iarg + 1], "consistent") == 0) consistent = 1;
       else if (strcmp(arg[iarg + 1], "exact") == 0) consistent = 0;
       else error->all(FLERR, "fix water/field: loads must be consistent or exact, not {}", arg[iarg + 1]);
+      iarg += 2;
+    } else if (strcmp(arg[iarg], "centre") == 0) {
+      int d = -1;
+      for (int k = 0; k < 3; k++)
+        if (arg[iarg + 1][0] == "xyz"[k] && arg[iarg + 1][1] == 0) d = k;
+      if (d < 0) error->all(FLERR, "fix water/field: centre takes an axis x, y or z, not {}", arg[iarg + 1]);
+      centred[d] = 1;
       iarg += 2;
     } else if (strcmp(arg[iarg], "inset") == 0) {
       if (iarg + 2 >= narg) error->all(FLERR, "fix water/field: inset needs FACE R");
@@ -74,9 +88,12 @@ FixWaterField::FixWaterField(LAMMPS *lmp, int narg, char **arg) :
   nnode = faces.nnode;
   for (int d = 0; d < 3; d++) nfun[d] = faces.nfun[d];
   pressure.assign(nnode, 0.0);
+  target.assign(nnode, 0.0);
+  ramp_start.assign(nnode, 0.0);
+  share.assign(nnode, 0.0);
   local.assign(nnode + 4, 0.0);
   total.assign(nnode + 4, 0.0);
-  for (int f = 0; f < 6; f++) box[f] = previous_box[f] = 0.0;
+  for (int f = 0; f < 6; f++) box[f] = previous_walls[f] = 0.0;
 
   vector_flag = 1;
   size_vector = FieldVector::SIZE + nnode;
@@ -119,12 +136,15 @@ void FixWaterField::init()
                "loads of the current step)", id, id_walls);
 }
 
+// the grid between the walls: each face moved inward by its inset, and along a centred axis by
+// half of one of its n + 1 layers (the nodes at the layers' centres)
 void FixWaterField::grid_box(double *out) const
 {
   const double *w = walls->wall_positions();
   for (int d = 0; d < 3; d++) {
-    out[2 * d] = w[2 * d] + inset[2 * d];
-    out[2 * d + 1] = w[2 * d + 1] - inset[2 * d + 1];
+    double half = centred[d] ? 0.5 * (w[2 * d + 1] - w[2 * d]) / (axis[d].cells + 1) : 0.0;
+    out[2 * d] = w[2 * d] + inset[2 * d] + half;
+    out[2 * d + 1] = w[2 * d + 1] - inset[2 * d + 1] - half;
     if (!(out[2 * d + 1] > out[2 * d]))
       error->all(FLERR, "fix water/field {}: the insets leave no grid between walls {} and {}", id,
                  face_names[2 * d], face_names[2 * d + 1]);
@@ -152,11 +172,47 @@ bool FixWaterField::grain_basis(int i, int *first, int *count, double (*val)[Fie
   return true;
 }
 
-double FixWaterField::weight(int i) const
+// w_g: uniform, V_g V_walls / sum V_g; local, V_g sum_i <N_i>(x_g) c_i with c_i = int N_i dV /
+// sum_h V_h <N_i>(x_h) (each node's mixture volume shared by its grains: a grain where the
+// packing is sparse, beside a wall, stands for more of it), from the values at hand
+double FixWaterField::weight(int i, const int *first, const int *count, double (*val)[FieldAxis::MAXFUN]) const
 {
-  double r = atom->radius[i];
-  double volume = (box[1] - box[0]) * (box[3] - box[2]) * (box[5] - box[4]);
-  return 4.0 / 3.0 * PI * r * r * r * volume / grain_volume_sum;    // w_g = V_g V_grid / sum V_g
+  double r = atom->radius[i], volume = 4.0 / 3.0 * PI * r * r * r;
+  if (!local_weights) {    // the grains stand for the walls' box: the field extends to the walls
+    const double *w = walls->wall_positions();
+    return volume * (w[1] - w[0]) * (w[3] - w[2]) * (w[5] - w[4]) / grain_volume_sum;
+  }
+  double sum = 0.0;
+  for (int a = 0; a < count[0]; a++)
+    for (int b = 0; b < count[1]; b++) {
+      const double *c = &share[node(first[0] + a, first[1] + b, first[2])];
+      double vab = val[0][a] * val[1][b];
+      for (int k = 0; k < count[2]; k++) sum += vab * val[2][k] * c[k];
+    }
+  return volume * sum;
+}
+
+// c_i of the local weights on this run's starting configuration (over all ranks)
+void FixWaterField::share_volumes()
+{
+  std::vector<double> mine(nnode, 0.0), all(nnode, 0.0);
+  int first[3], count[3];
+  double val[3][FieldAxis::MAXFUN], slope[3][FieldAxis::MAXFUN];
+  for (int i = 0; i < atom->nlocal; i++) {
+    if (!(atom->mask[i] & groupbit) || !grain_basis(i, first, count, val, slope)) continue;
+    double r = atom->radius[i], volume = 4.0 / 3.0 * PI * r * r * r;
+    for (int a = 0; a < count[0]; a++)
+      for (int b = 0; b < count[1]; b++)
+        for (int c = 0; c < count[2]; c++)
+          mine[node(first[0] + a, first[1] + b, first[2] + c)] += volume * val[0][a] * val[1][b] * val[2][c];
+  }
+  MPI_Allreduce(mine.data(), all.data(), nnode, MPI_DOUBLE, MPI_SUM, world);
+  const double *w = walls->wall_positions();
+  for (int n = 0; n < nnode; n++) {    // int N_i dV over the walls' box, the field extended beyond the grid
+    double node_volume = 1.0;
+    for (int d = 0; d < 3; d++) node_volume *= FieldFaces::extended(axis, d, faces.function_index(n, d), box, w);
+    share[n] = all[n] > 0.0 ? node_volume / all[n] : 0.0;
+  }
 }
 
 void FixWaterField::setup(int vflag)
@@ -173,6 +229,7 @@ void FixWaterField::setup(int vflag)
   grains = all[1];
   if (grains == 0.0) error->all(FLERR, "fix water/field {}: the group holds no grain", id);
   grid_box(box);
+  if (local_weights) share_volumes();
   if (consistent) correct_faces();
   // the walls' last servo move of the previous run comes in here (the grains' was counted at
   // their last step); after a restart there is no previous box: the volume changes start here
@@ -194,7 +251,7 @@ void FixWaterField::correct_faces()
       overflow = 1;
       continue;
     }
-    double w = weight(i);
+    double w = weight(i, first, count, val);
     for (int a = 0; a < count[0]; a++)
       for (int b = 0; b < count[1]; b++)
         for (int c = 0; c < count[2]; c++) {
@@ -207,11 +264,17 @@ void FixWaterField::correct_faces()
   if (overflow) error->one(FLERR, "fix water/field {}: a grain's extent spans more than {} functions along an "
                            "axis: use fewer cells or average no", id, FieldAxis::MAXFUN);
   MPI_Allreduce(mine.data(), g.data(), 3 * nnode, MPI_DOUBLE, MPI_SUM, world);
-  faces.correct(axis, g, box);
+  faces.correct(axis, g, box, walls->wall_positions());
 }
 
 void FixWaterField::post_force(int /*vflag*/)
 {
+  // a pressure change is ramped over ramp_steps steps: the grains follow it quasi-statically
+  if (ramp_done < ramp_steps) {
+    ramp_done++;
+    double fraction = static_cast<double>(ramp_done) / ramp_steps;
+    for (int n = 0; n < nnode; n++) pressure[n] = ramp_start[n] + fraction * (target[n] - ramp_start[n]);
+  }
   post_force_at(true);
 }
 
@@ -220,8 +283,9 @@ void FixWaterField::post_force(int /*vflag*/)
 void FixWaterField::post_force_at(bool grains_moved)
 {
   grid_box(box);
+  const double *w = walls->wall_positions();
   if (have_previous && comm->me == 0)    // rank 0 adds the faces' share: the sum over ranks counts it once
-    local[nnode] += faces.volumes(previous_box, box, pressure, local.data());
+    local[nnode] += faces.volumes(axis, previous_walls, w, box, pressure, local.data());
   bool moving = grains_moved && have_previous;
   double dt = update->dt;
   double **v = atom->v, **f = atom->f;
@@ -235,7 +299,7 @@ void FixWaterField::post_force_at(bool grains_moved)
       overflow = 1;
       continue;
     }
-    double w = weight(i);
+    double w = weight(i, first, count, val);
     // grad p = sum_abc p_abc (S_a V_b V_c, V_a S_b V_c, V_a V_b S_c)
     double g[3] = {0.0, 0.0, 0.0};
     for (int a = 0; a < count[0]; a++)
@@ -272,9 +336,9 @@ void FixWaterField::post_force_at(bool grains_moved)
                "use fewer cells or average no", id, FieldAxis::MAXFUN);
   local[nnode] += work;
   for (int d = 0; d < 3; d++) local[nnode + 1 + d] = net[d];
-  faces.loads(pressure, box, face_load);
+  faces.loads(axis, pressure, box, w, face_load);
   walls->set_face_loads(face_load);
-  for (int k = 0; k < 6; k++) previous_box[k] = box[k];
+  for (int k = 0; k < 6; k++) previous_walls[k] = w[k];
   have_previous = true;
 }
 
@@ -317,11 +381,20 @@ int FixWaterField::modify_param(int narg, char **arg)
   if (strcmp(arg[0], "pressure") == 0) {
     if (narg - 1 < nnode)
       error->all(FLERR, "fix_modify {} pressure needs {} values (one per node), got {}", id, nnode, narg - 1);
+    ramp_start = pressure;    // a ramp starts from what the grains feel now
     for (int n = 0; n < nnode; n++) {
-      pressure[n] = utils::numeric(FLERR, arg[n + 1], false, lmp);
-      if (!std::isfinite(pressure[n])) error->all(FLERR, "fix_modify {} pressure: values must be finite", id);
+      target[n] = utils::numeric(FLERR, arg[n + 1], false, lmp);
+      if (!std::isfinite(target[n])) error->all(FLERR, "fix_modify {} pressure: values must be finite", id);
     }
+    ramp_done = 0;
+    if (ramp_steps == 0) pressure = target;
     return nnode + 1;
+  }
+  if (strcmp(arg[0], "ramp") == 0) {
+    if (narg < 2) error->all(FLERR, "fix_modify {}: ramp needs a number of steps", id);
+    ramp_steps = utils::inumeric(FLERR, arg[1], false, lmp);
+    if (ramp_steps < 0) error->all(FLERR, "fix_modify {}: ramp must be >= 0 steps", id);
+    return 2;
   }
   if (strcmp(arg[0], "volumes") == 0) {
     if (narg < 2 || strcmp(arg[1], "reset") != 0) error->all(FLERR, "fix_modify {}: use volumes reset", id);
@@ -340,8 +413,12 @@ double FixWaterField::compute_vector(int n)
   if (entry >= FACE_LOAD && entry < FACE_LOAD + 6) return face_load[entry - FACE_LOAD];
   if (entry == WORK) return total[nnode];
   if (entry >= NET_FORCE && entry < NET_FORCE + 3) return total[nnode + 1 + entry - NET_FORCE];
-  if (entry == WEIGHT_SUM) return (box[1] - box[0]) * (box[3] - box[2]) * (box[5] - box[4]);
+  if (entry == WEIGHT_SUM) {
+    const double *w = walls->wall_positions();
+    return (w[1] - w[0]) * (w[3] - w[2]) * (w[5] - w[4]);
+  }
   if (entry == GRAINS) return grains;
+  if (entry == RAMPING) return ramp_done < ramp_steps ? 1.0 : 0.0;
   return total[entry - SIZE - 1];
 }
 
@@ -351,7 +428,7 @@ void FixWaterField::write_restart(FILE *fp)
   for (int d = 0; d < 3; d++) state[d] = axis[d].cells;
   state[3] = axis[0].degree;
   state[4] = nnode;
-  for (int k = 0; k < nnode; k++) state[5 + k] = pressure[k];
+  for (int k = 0; k < nnode; k++) state[5 + k] = target[k];    // where a ramp is going
   if (comm->me == 0) {
     int size = static_cast<int>(state.size() * sizeof(double));
     fwrite(&size, sizeof(int), 1, fp);
@@ -373,5 +450,5 @@ void FixWaterField::restart(char *buf)
                "this fix has {} x {} x {} of degree {}", id, static_cast<int>(state[0]), static_cast<int>(state[1]),
                static_cast<int>(state[2]), static_cast<int>(state[3]), axis[0].cells, axis[1].cells, axis[2].cells,
                axis[0].degree);
-  for (int k = 0; k < nnode; k++) pressure[k] = state[5 + k];
+  for (int k = 0; k < nnode; k++) pressure[k] = target[k] = state[5 + k];
 }

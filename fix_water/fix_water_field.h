@@ -2,19 +2,26 @@
    stretching with them (docs/method.md s.11, docs/plugin.md).
 
      fix ID group water/field walls WALLS_ID cells NX NY NZ [degree 1|2] [average yes|no]
-                                [loads consistent|exact] [inset FACE R ...]
+                                [weights local|uniform] [loads exact|consistent] [inset FACE R ...]
+                                [centre x|y|z ...]
      fix_modify ID pressure P_0 ... P_{n-1}    nodal pressures (Pa), node (a ny' + b) nz' + c
+     fix_modify ID ramp N                      later pressure changes ramped over N steps (0: at once)
      fix_modify ID volumes reset               the nodes' volume changes (and work) from zero
 
    Per axis n + p clamped B-spline functions of degree p on box fractions (field_basis.h), the
    grid box the walls' positions, each moved inward by its inset (a drained face's boundary at
-   the centres of the grains against it). With the nodal pressures p_i:
-   - each grain g of the group feels F_g = -w_g sum_i p_i grad N_i(x_g), w_g = V_g V_grid /
-     sum V_g (sum w_g = V_grid: the grains carry the whole seepage force); with average yes the
+   the centres of the grains against it) and, along a centred axis, by half a layer: the nodes
+   then sit at the centres of n + 1 equal layers between the walls (the layers of the finite-volume
+   form, a drained face reached through its half layer). Beyond the grid, p extends constantly to
+   the walls. With the nodal pressures p_i:
+   - each grain g of the group feels F_g = -w_g sum_i p_i grad N_i(x_g), w_g the mixture volume
+     it stands for (sum w_g = V_walls, the box between the walls: the grains carry the whole seepage force): uniform,
+     V_g V_walls / sum V_g, or local (the default), each node's int N_i dV shared by the grains of
+     its support in proportion to V_g <N_i>(x_g), set at each run's setup; with average yes the
      gradient is averaged over the cube of the grain's volume centred on it (exact for the
      tensor product: no jump when a grain crosses a cell face);
    - each wall feels the face load int_f p dA of the grid face beside it (set_face_loads of fix
-     oedometer), with loads consistent (the default) plus what the grains' quadrature leaves of
+     oedometer), with loads consistent plus what the grains' quadrature leaves of
      each grad N_i (field_faces.h: the field's net force on grains and walls then vanishes for
      every p; computed at each run's setup); the walls take it into their forces and servo;
    - each node i accumulates its pore-volume increase dV_i = -sum_g w_g grad N_i . dx_g (the
@@ -67,15 +74,19 @@ class FixWaterField : public Fix {
   FixOedometer *walls;
   FieldAxis axis[3];
   int nfun[3], nnode;
-  int average, consistent;
+  int average, consistent, local_weights;
   FieldFaces faces;
   double inset[6];               // each face's boundary inside its wall (m)
   double grain_volume_sum;       // sum V_g over the group (all ranks), set at setup
   double grains;
-  std::vector<double> pressure;  // nodal p (Pa)
+  std::vector<double> pressure;  // nodal p (Pa) the grains feel
+  std::vector<double> target, ramp_start;    // a ramp's end and start
+  int ramp_steps, ramp_done;
+  std::vector<double> share;     // local weights: each node's mixture volume over its grains' V_g <N_i>
   std::vector<double> local;     // this rank's node sums since the reset, then work, net force (3)
   std::vector<double> total;     // their sums over ranks at the last post_run
-  double box[6], previous_box[6];
+  int centred[3];               // axes whose nodes sit at the centres of n + 1 layers
+  double box[6], previous_walls[6];
   double face_load[6];
   bool have_previous;
   int nmax;
@@ -88,7 +99,8 @@ class FixWaterField : public Fix {
   void correct_faces();
   bool grain_basis(int i, int *first, int *count, double (*val)[FieldAxis::MAXFUN],
                    double (*slope)[FieldAxis::MAXFUN]) const;
-  double weight(int i) const;
+  double weight(int i, const int *first, const int *count, double (*val)[FieldAxis::MAXFUN]) const;
+  void share_volumes();
   int node(int a, int b, int c) const { return (a * nfun[1] + b) * nfun[2] + c; }
 };
 

@@ -98,9 +98,11 @@ def grid_dry_storage(system, seated: Seated, d_sigma_pa: float) -> tuple[list[li
     seating stress plus d_sigma with every nodal pressure at d_sigma (the skeleton keeps its seated
     effective stress), then each node's pressure in turn taken to 0 from that state (its skeleton
     loaded as consolidation loads it): column j is the nodes' volume change over d_sigma."""
+    from .grid_stages import FIELD_START
+
     s = system.scene
     n = system.n_nodes
-    system.restore(SEATED)
+    system.restore(FIELD_START)
     system.set_faces(one_d_faces(s, s.load.seating_stress_pa + d_sigma_pa))
     system.set_nodal_pressures(np.full(n, d_sigma_pa))
     steps = system.equilibrate("calibrate grid storage: the skeleton under the field")
@@ -148,6 +150,10 @@ def calibrate(system, seated: Seated) -> Calibration:
     c_s = (dv / v0) / np.mean(wi["stress_pa"] - sig0)  # Eq 22
 
     storage, steps_storage, grid_storage = [], 0, []
+    if system.grid_field:
+        from .grid_stages import field_start
+
+        field_start(system)  # the seated state without the rattlers: the field's start
     if needs_storage(s):
         if system.grid_field:
             grid_storage, steps_storage = grid_dry_storage(system, seated, s.load.stress_increment_pa)

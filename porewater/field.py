@@ -12,14 +12,15 @@ faces, line drains, a permeability per cell), and the checks of its keys before 
   r_eq = 0.1146 h on square cells (postproc.grid_flow.drain_equivalent_radius_m)."""
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
+import scipy.sparse as sp
 
 from postproc import geometry
 from postproc.grid import FACES, Grid
-from postproc.grid_flow import Drain, Flow, mass, permeability_field, water_storage
+from postproc.grid_flow import Drain, Flow, cell_matrices_1d
 
 DEGREE = {"q1": 1, "quadratic": 2}
 
@@ -54,14 +55,16 @@ def read_permeability(path: Path, cells) -> np.ndarray:
 
 @dataclass(frozen=True)
 class FieldModel:
-    cells: tuple
+    cells: tuple  # the scene's cells (with cell_centres: the layers whose centres carry the nodes)
     degree: int
     average: bool
     loads: str  # consistent or exact (fix water/field's loads)
-    insets_m: tuple  # per face (WALLS order): the grid's boundary inside the wall
+    weights: str  # local or uniform (fix water/field's weights)
+    insets_m: tuple  # per face (WALLS order): a drained face's boundary at the grains' centres
+    centred: tuple  # per axis: the nodes at the centres of the cells (drained_boundary = "cell_centres")
     drained: tuple  # drained faces
     drain_fractions: tuple  # (x, y) of each drain as fractions of the grid box
-    permeability_m_s: np.ndarray = field(repr=False)  # per cell
+    permeability_m_s: np.ndarray = field(repr=False)  # per scene cell
     unit_weight_n_m3: float = 9810.0
     water_compressibility_m2_n: float = 0.0
 
@@ -73,6 +76,7 @@ class FieldModel:
         drained = tuple(f.drained())
         inset = scene.packing.mean_radius_m if f.drained_boundary == "grain_centres" else 0.0
         insets = tuple(inset if face in drained else 0.0 for face in FACES)
+        centred = tuple(f.drained_boundary == "cell_centres" and n > 1 for n in cells)
         k = f.permeability_m_s
         if isinstance(k, Path):
             perm = read_permeability(k, cells)
@@ -83,102 +87,132 @@ class FieldModel:
             perm = np.broadcast_to(np.asarray(k[::-1], float), cells).copy()  # bottom cell first along z
         else:
             perm = np.full(cells, float(k))
-        walls = initial_walls(scene)
-        box = cls._box(walls, insets)
-        fractions = []
-        for x, y in f.drain_xy_m or []:
-            fractions.append(tuple((v - box[2 * a]) / (box[2 * a + 1] - box[2 * a]) for a, v in enumerate((x, y))))
-        return cls(cells, degree, f.grain_average, f.face_loads, insets, drained, tuple(fractions), perm,
-                   f.water_unit_weight_n_m3, f.water_compressibility_m2_n)
+        model = cls(cells, degree, f.grain_average, f.face_loads, f.grain_weights, insets, centred, drained, (), perm,
+                    f.water_unit_weight_n_m3, f.water_compressibility_m2_n)
+        grid = model.grid(initial_walls(scene))
+        fractions = tuple(tuple((v - grid.lo_m[a]) / grid.lengths_m[a] for a, v in enumerate(xy))
+                          for xy in f.drain_xy_m or [])
+        return replace(model, drain_fractions=fractions)
 
-    @staticmethod
-    def _box(walls_m, insets_m) -> list[float]:
-        return [float(w) + (i if k % 2 == 0 else -i) for k, (w, i) in enumerate(zip(walls_m, insets_m))]
+    @property
+    def grid_cells(self) -> tuple:
+        """The Q1 (or quadratic) cells of the grid: between the nodes at the cells' centres along a
+        centred axis, one fewer."""
+        return tuple(n - 1 if c else n for n, c in zip(self.cells, self.centred))
+
+    def box(self, walls_m) -> list[float]:
+        """The grid's bounds: the walls, a drained face's inset, half a cell along a centred axis."""
+        out = []
+        for k, (w, i) in enumerate(zip(walls_m, self.insets_m)):
+            a = k // 2
+            half = 0.5 * (walls_m[2 * a + 1] - walls_m[2 * a]) / self.cells[a] if self.centred[a] else 0.0
+            out.append(float(w) + (i + half if k % 2 == 0 else -(i + half)))
+        return out
 
     def grid(self, walls_m) -> Grid:
-        """The grid on the walls' positions (the drained faces' insets applied)."""
-        return Grid(self._box(walls_m, self.insets_m), self.cells, self.degree)
+        return Grid(self.box(walls_m), self.grid_cells, self.degree)
+
+    def strips(self, grid: Grid, walls_m) -> np.ndarray:
+        """(3, 2) the distances from the grid's bounds to the walls (m): p extends constantly there."""
+        lo, hi = grid.lo_m, grid.lo_m + grid.lengths_m
+        w = np.asarray(walls_m, float)
+        return np.stack([lo - w[0::2], w[1::2] - hi], axis=1)
 
     def drains(self, grid: Grid) -> tuple:
         return tuple(Drain(*(grid.lo_m[a] + grid.lengths_m[a] * fr for a, fr in enumerate(f)))
                      for f in self.drain_fractions)
 
-    def flow(self, grid: Grid, drained: bool = True) -> Flow:
-        """Darcy flow on the grid: the drained faces and drains held at p = 0, or all sealed (undrained)."""
-        return Flow(grid, self.permeability_m_s, self.unit_weight_n_m3, self.drained if drained else (),
-                    self.drains(grid) if drained else ())
+    def _flow_permeability(self) -> np.ndarray:
+        """k per grid cell: along a centred axis a grid cell spans half of two scene cells, in series
+        (the harmonic mean: the finite-volume form's)."""
+        k = self.permeability_m_s
+        for a, c in enumerate(self.centred):
+            if c:
+                lo, hi = np.take(k, range(k.shape[a] - 1), axis=a), np.take(k, range(1, k.shape[a]), axis=a)
+                k = 2.0 / (1.0 / lo + 1.0 / hi)
+        return k
 
-    def water_storage(self, grid: Grid, porosity: float):
-        """n C_w M (m3/Pa), the consistent mass."""
-        return water_storage(grid, porosity, self.water_compressibility_m2_n)
+    def _mass_1d(self, grid: Grid, axis: int, strips) -> np.ndarray:
+        """int N_a N_b over the axis from wall to wall (m), p constant beyond the grid."""
+        first, m, _ = cell_matrices_1d(grid, axis)
+        n = grid.functions[axis]
+        out = np.zeros((n, n))
+        q = grid.degree + 1
+        for c, f0 in enumerate(first):
+            out[f0:f0 + q, f0:f0 + q] += m[c]
+        out[0, 0] += strips[axis, 0]
+        out[-1, -1] += strips[axis, 1]
+        return out
 
-    def skeleton_storage(self, grid: Grid, m_v_m2_n: float):
+    def mass(self, grid: Grid, walls_m):
+        """M (m3): int N_i N_j dV over the walls' box, the field extended constantly beyond the grid
+        (the strips' water and skeleton belong to the boundary nodes)."""
+        strips = self.strips(grid, walls_m)
+        mx, my, mz = (self._mass_1d(grid, a, strips) for a in range(3))
+        return sp.csr_matrix(np.kron(np.kron(mx, my), mz))
+
+    def node_volumes_m3(self, grid: Grid, walls_m) -> np.ndarray:
+        return np.asarray(self.mass(grid, walls_m).sum(axis=1)).ravel()
+
+    def flow(self, grid: Grid, walls_m, drained: bool = True) -> Flow:
+        """Darcy flow on the grid: the drained faces held at p = 0 (at the wall or the grains' centres),
+        or with cell_centres reached through their half cell (a conductance k A / (gamma_w h/2) from
+        the face's nodes to p = 0 at the wall, the finite-volume boundary), and the drains; all sealed
+        when not drained (the undrained loading)."""
+        centred_faces = tuple(face for face in self.drained if self.centred[FACES.index(face) // 2])
+        held = tuple(face for face in self.drained if face not in centred_faces) if drained else ()
+        flow = Flow(grid, self._flow_permeability(), self.unit_weight_n_m3, held, self.drains(grid) if drained else ())
+        if drained and centred_faces:
+            strips = self.strips(grid, walls_m)
+            masses = [self._mass_1d(grid, a, strips) for a in range(3)]
+            extra = sp.csr_matrix((grid.n_nodes, grid.n_nodes))
+            for face in centred_faces:
+                a, end = FACES.index(face) // 2, FACES.index(face) % 2
+                parts = list(masses)
+                select = np.zeros((grid.functions[a], grid.functions[a]))
+                select[-1 if end else 0, -1 if end else 0] = 1.0
+                parts[a] = select
+                k_face = float(np.mean(np.take(self.permeability_m_s, -1 if end else 0, axis=a)))
+                extra = extra + k_face / (self.unit_weight_n_m3 * strips[a, end]) * sp.csr_matrix(
+                    np.kron(np.kron(parts[0], parts[1]), parts[2]))
+            flow.conductance_matrix = (flow.conductance_matrix + extra).tocsr()
+        return flow
+
+    def water_storage(self, grid: Grid, walls_m, porosity: float):
+        """n C_w M (m3/Pa)."""
+        return (porosity * self.water_compressibility_m2_n * self.mass(grid, walls_m)).tocsr()
+
+    def skeleton_storage(self, grid: Grid, walls_m, m_v_m2_n: float):
         """m_v M: a uniform skeleton's consistent storage (the fixed-stress split's stabilisation)."""
-        return (m_v_m2_n * mass(grid)).tocsr()
+        return (m_v_m2_n * self.mass(grid, walls_m)).tocsr()
 
-    def fix_insets(self) -> str:
-        return " ".join(f"inset {face} {inset!r}" for face, inset in zip(FACES, self.insets_m) if inset > 0)
+    def tied_axes(self) -> tuple:
+        """Axes of one cell between two sealed faces (and, across x and y, no drain): no flow along
+        them, so their node layers share one pressure (the solver's unknowns are the rest)."""
+        out = []
+        for a in range(3):
+            sealed = not any(face in self.drained for face in FACES[2 * a:2 * a + 2])
+            if self.grid_cells[a] == 1 and sealed and not (a < 2 and self.drain_fractions):
+                out.append(a)
+        return tuple(out)
+
+    def tie(self, grid: Grid):
+        """T (nodes x unknowns, 0/1): p = T q, the nodes along a tied axis sharing one q."""
+        nf = grid.functions
+        tied = self.tied_axes()
+        reduced = tuple(1 if a in tied else nf[a] for a in range(3))
+        idx = np.indices(nf).reshape(3, -1)
+        q = np.ravel_multi_index(tuple(np.zeros_like(idx[a]) if a in tied else idx[a] for a in range(3)), reduced)
+        return sp.csr_matrix((np.ones(grid.n_nodes), (np.arange(grid.n_nodes), q)), shape=(grid.n_nodes, int(np.prod(reduced))))
+
+    def fix_options(self) -> str:
+        """fix water/field's insets and centred axes."""
+        parts = [f"inset {face} {inset!r}" for face, inset in zip(FACES, self.insets_m) if inset > 0]
+        return " ".join(parts + [f"centre {'xyz'[a]}" for a, c in enumerate(self.centred) if c])
 
     def centre_value(self, grid: Grid, p) -> float:
         """The field at the box's centre."""
         centre = grid.lo_m + 0.5 * grid.lengths_m
         return float((grid.shape(centre[None]) @ np.asarray(p, float))[0])
-
-
-def check_grid(scene) -> None:
-    """Every grid key against the sample, before any DEM step: each message names its key."""
-    f, d = scene.fluid, scene.dissipation
-    if scene.water.model != "pressure":
-        raise ValueError("fluid.grid_cells needs water.model = \"pressure\": the grid carries the pore pressure as a "
-                         "field")
-    if scene.load.schedule_pa is not None:
-        raise ValueError("fluid.grid_cells with load.schedule_pa: the incremental test runs on the layers "
-                         "(dissipation.layers) for now")
-    if scene.load.face in scene.load.held_faces:
-        raise ValueError(f"load.held_faces: the loaded face {scene.load.face} is servoed to the load, not held")
-    degree = DEGREE[f.grid_shape]
-    walls = initial_walls(scene)
-    diameter = 2 * scene.packing.mean_radius_m
-    smooth = f.grain_average or degree > 1
-    least = 0.5 * diameter if smooth else diameter
-    for a, n in enumerate(f.grid_cells):
-        h = (walls[2 * a + 1] - walls[2 * a]) / n
-        if n > 1 and h < least * (1 - 1e-9):
-            rule = ("half a grain diameter (the shape functions smoothed over the grain)" if smooth
-                    else "a grain diameter (Q1 at the grains' centres)")
-            raise ValueError(f"fluid.grid_cells = {list(f.grid_cells)}: the cells are {h * 1e3:.3g} mm along "
-                             f"{'xyz'[a]}, less than {rule}, {least * 1e3:.3g} mm: at most "
-                             f"{int((walls[2 * a + 1] - walls[2 * a]) / least)} cells along {'xyz'[a]}")
-    if d.mode == "darcy" and not f.drained() and not f.drain_xy_m:
-        raise ValueError("fluid.drained_faces: no drained face and no drain (fluid.drain_xy_m) in darcy mode: the "
-                         "water cannot leave")
-    if d.mode == "terzaghi" and (set(f.drained()) - {"zlo", "zhi"} or f.drain_xy_m or scene.load.face != "zhi"):
-        raise ValueError("dissipation.mode = \"terzaghi\" on a grid prescribes Terzaghi's 1D p(z, t): drained z faces "
-                         "and the load on zhi only (fluid.drained_faces, fluid.drain_xy_m, load.face)")
-    if f.drain_xy_m:
-        if degree != 1:
-            raise ValueError("fluid.drain_xy_m needs fluid.grid_shape = \"q1\": a drain holds nodal values at p = 0")
-        model = FieldModel.of(scene)
-        grid = model.grid(walls)
-        for (x, y), fr in zip(f.drain_xy_m, model.drain_fractions):
-            if not (walls[0] <= x <= walls[1] and walls[2] <= y <= walls[3]):
-                raise ValueError(f"fluid.drain_xy_m: the drain at ({x:g}, {y:g}) m is outside the cell, x in "
-                                 f"[{walls[0]:g}, {walls[1]:g}] m and y in [{walls[2]:g}, {walls[3]:g}] m")
-            for a, v in enumerate(fr):
-                k = v * grid.cells[a]
-                if abs(k - round(k)) > 1e-6:
-                    nodes = grid.lo_m[a] + grid.lengths_m[a] * np.arange(grid.cells[a] + 1) / grid.cells[a]
-                    raise ValueError(f"fluid.drain_xy_m: the drain at ({x:g}, {y:g}) m is not on a node column of the "
-                                     f"grid ({'xy'[a]} nodes at " + ", ".join(f"{n * 1e3:.4g}" for n in nodes) + " mm)")
-    if f.density_kg_m3 is not None and f.density_kg_m3 >= scene.packing.density_kg_m3:
-        raise ValueError(f"fluid.density_kg_m3 = {f.density_kg_m3:g} is not below the grains' density "
-                         f"{scene.packing.density_kg_m3:g}: the grains would float")
-    k = f.permeability_m_s
-    if isinstance(k, Path):
-        read_permeability(k, f.grid_cells)
-    elif isinstance(k, list) and len(k) != f.grid_cells[2]:
-        raise ValueError(f"fluid.permeability_m_s has {len(k)} values for {f.grid_cells[2]} z cells (fluid.grid_cells):"
-                         " give one value, one per z cell (top first) or a file")
-    permeability_field(Grid(walls, f.grid_cells, degree), 1.0)  # the cells themselves
 
 

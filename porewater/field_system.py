@@ -7,7 +7,7 @@ from functools import cached_property
 
 import numpy as np
 
-from .engine import _vector_layout
+from .engine import CRITERION, _vector_layout
 from .field import FieldModel
 
 FIELD = _vector_layout("field_vector.h")  # fix field (water/field)
@@ -26,12 +26,20 @@ class FieldSystem:
     def define_field(self) -> None:
         """fix water/field, between gravity and the walls (the walls take its face loads)."""
         m = self.field_model
-        self.engine.fragment("field", cells=" ".join(map(str, m.cells)), degree=m.degree,
-                             average="yes" if m.average else "no", loads=m.loads, insets=m.fix_insets())
+        self.engine.fragment("field", cells=" ".join(map(str, m.grid_cells)), degree=m.degree,
+                             average="yes" if m.average else "no", loads=m.loads, weights=m.weights,
+                             insets=m.fix_options())
+        self.engine.command(f"fix_modify field ramp {self.scene.dem.field_ramp_steps}")
+
+    def field_criterion(self, consecutive_checks: int) -> None:
+        """The equilibrium variable with the field's ramp finished (fix halt reads it)."""
+        self.engine.command("variable equilibrium delete",
+                            f'variable equilibrium equal "f_criterion[{CRITERION["CHECKS"]}] >= {consecutive_checks} '
+                            f'&& f_field[{FIELD["RAMPING"]}] == 0"')
 
     @property
     def n_nodes(self) -> int:
-        return int(np.prod(np.array(self.field_model.cells) + self.field_model.degree))
+        return int(np.prod(np.array(self.field_model.grid_cells) + self.field_model.degree))
 
     def set_nodal_pressures(self, p_pa) -> None:
         """The field's nodal pressures (Pa, postproc.grid's node order)."""

@@ -18,10 +18,12 @@ import numpy as np
 from postproc import mandel, terzaghi
 
 from . import coupling
-from .protocol import SEATED, Step
+from .protocol import SEATED, Step  # noqa: F401
 from .records import Calibration, Stage, Undrained
+from .undrained import exclude_rattlers, field_bounds
 
-ANDERSON_DEPTH = 5  # Anderson mixing on the fixed-stress map (docs/method.md s.11)
+FIELD_START = "seated_field"  # the seated state with the field's grains chosen (the rattlers left out)
+
 
 
 class GridTrial:
@@ -82,9 +84,21 @@ def undrained_guess(scene, calibration: Calibration, d_sigma: float) -> float:
     return calibration.b_value_1d * d_sigma
 
 
-def _balance_scale(system, grid, m_v_m2_n: float, u_pa: float) -> np.ndarray:
-    """A node's residual that counts as 1: m_v V_i u_i (V_i = int N_i dV)."""
-    return system.scene.dissipation.balance_tolerance * m_v_m2_n * grid.node_volumes_m3() * abs(u_pa)
+def _balance_scale(system, grid, walls_m, m_v_m2_n: float, u_pa: float) -> np.ndarray:
+    """A node's residual that counts as 1: m_v V_i u_i (V_i = int N_i dV, the field extended to the walls)."""
+    return m_v_m2_n * system.field_model.node_volumes_m3(grid, walls_m) * abs(u_pa)
+
+
+def field_start(system) -> int:
+    """The seated state with the rattlers (fewer than 2 contacts) left out of the field's grains,
+    checkpointed as FIELD_START for every phase that loads the field from the seated state: a
+    seepage force on a grain in its cage, touching nothing, pushes it through the cage by tens of
+    microns (measured on predictive_1000), which the nodes' volume changes would count. Returns
+    how many were left out."""
+    system.restore(SEATED)
+    rattlers = exclude_rattlers(system, system.walls()["position_m"])
+    system.checkpoint(FIELD_START)
+    return rattlers
 
 
 def grid_undrained(system, step: Step, seated, calibration: Calibration) -> Undrained:
@@ -92,25 +106,29 @@ def grid_undrained(system, step: Step, seated, calibration: Calibration) -> Undr
     solved so that D_i = the water's own compression (dt = 0), to the balance tolerance."""
     t0 = time.perf_counter()
     s, model = system.scene, system.field_model
-    system.restore(SEATED)
+    system.restore(FIELD_START)
     system.phase = f"step {step.index} undrained"
     system.set_faces(step.faces)
     walls0 = np.asarray(seated.walls_m)
     grid = model.grid(walls0)
-    flow = model.flow(grid, drained=False)
+    flow = model.flow(grid, walls0, drained=False)
     d_sigma = step.increment_pa
     guess = undrained_guess(s, calibration, d_sigma)
     m_v, n = calibration.m_v_m2_n, calibration.porosity
-    balance = coupling.CoupledStep(flow, model.water_storage(grid, n), model.skeleton_storage(grid, m_v),
-                                   np.zeros(grid.n_nodes), 0.0, 1.0, np.zeros(grid.n_nodes))
-    trial = GridTrial(system, f"step {step.index} undrained field", SEATED, False, step.faces)
-    sol = coupling.solve_step(balance, trial, _balance_scale(system, grid, m_v, guess) / s.dissipation.balance_tolerance,
+    balance = coupling.CoupledStep(flow, model.water_storage(grid, walls0, n), model.skeleton_storage(grid, walls0, m_v),
+                                   np.zeros(grid.n_nodes), 0.0, 1.0, np.zeros(grid.n_nodes), model.tie(grid))
+    # every trial from the seated state: a frictional skeleton's trial-and-error cycles would ratchet it
+    trial = GridTrial(system, f"step {step.index} undrained field", FIELD_START, True, step.faces)
+    secants = coupling.SecantModel()
+    sol = coupling.solve_step(balance, trial, _balance_scale(system, grid, walls0, m_v, guess),
                               s.dissipation.balance_tolerance, s.undrained.max_iterations,
-                              start_p_pa=np.full(grid.n_nodes, guess), anderson_depth=ANDERSON_DEPTH)
+                              start_p_pa=np.full(grid.n_nodes, guess), bounds=field_bounds(d_sigma, step.sigma_from_pa),
+                              model=secants)
     w = system.walls()
     axis = load_axis(s)
     grid_now = model.grid(w["position_m"])
-    u_mean = float(grid.node_volumes_m3() @ sol.p_pa / grid.volume_m3)
+    volumes = model.node_volumes_m3(grid, walls0)
+    u_mean = float(volumes @ sol.p_pa / volumes.sum())
     increment = float(0.5 * ((w["stress_pa"] - np.asarray(seated.stress_pa))[2 * axis:2 * axis + 2]).sum())
     size = length(w["position_m"], axis)
     record = Undrained(step=step.index, k_w_undrained_n_m=0.0, u_initial_pa=u_mean, u_measured_pa=u_mean,
@@ -118,9 +136,11 @@ def grid_undrained(system, step: Step, seated, calibration: Calibration) -> Undr
                        porosity=system.porosity(w["position_m"]), iterations=sol.trials, dem_steps=trial.steps,
                        wall_s=time.perf_counter() - t0, c_v_m2_s=s.consolidation_coefficient(m_v),
                        s_final_m=terzaghi.final_settlement(m_v, u_mean, size),
-                       model={"carried_m3": sol.residual_m3.tolist(), "stop": sol.stop, "history": sol.history},
+                       model={"carried_m3": sol.residual_m3.tolist(), "stop": sol.stop, "history": sol.history,
+                              "secants": len(secants.u)},
                        sigma_from_pa=step.sigma_from_pa, sigma_to_pa=step.sigma_to_pa, times_s=list(step.times_s),
                        balance_porosity=n, balance_m_v_m2_n=m_v, nodal_pressure_pa=sol.p_pa.tolist(),
+                       rattlers=len(system.unbanded_ids),
                        grid_box_m=list(map(float, np.r_[grid_now.lo_m, grid_now.lo_m + grid_now.lengths_m][[0, 3, 1, 4, 2, 5]])),
                        p_center_pa=model.centre_value(grid_now, sol.p_pa))
     system.checkpoint(step.undrained)
@@ -133,11 +153,12 @@ def _box_list(grid) -> list[float]:
 
 
 def _start(und: Undrained, previous: Stage | None):
-    """(t_old, p_old, the residual carried, the volume drained so far) of a stage."""
-    if previous is None:
-        return 0.0, np.asarray(und.nodal_pressure_pa), np.asarray(und.model["carried_m3"]), 0.0
-    return (previous.time_s, np.asarray(previous.nodal_pressure_pa), np.asarray(previous.model["carried_m3"]),
-            previous.drained_volume_m3)
+    """(t_old, p_old, the residual carried, the volume drained so far) of a stage. Each stage's
+    secant model starts afresh from the split's stabilisation: carried over from the stage before
+    (measured on predictive_1000) it saved no equilibrium, the skeleton stiffening as it goes."""
+    last = und if previous is None else previous
+    return (0.0 if previous is None else previous.time_s, np.asarray(last.nodal_pressure_pa),
+            np.asarray(last.model["carried_m3"]), 0.0 if previous is None else previous.drained_volume_m3)
 
 
 def _comparison(system, und: Undrained, time_s: float):
@@ -174,39 +195,43 @@ def grid_darcy_stage(system, step: Step, index: int, time_s: float, und: Undrain
     system.restore(checkpoint)
     system.set_faces(step.faces)
     t_old, p_old, carried, drained_before = _start(und, previous)
-    grid = model.grid(system.walls()["position_m"])
-    flow = model.flow(grid)
+    secants = coupling.SecantModel()
+    walls = system.walls()["position_m"]
+    grid = model.grid(walls)
+    flow = model.flow(grid, walls)
     m_v = und.balance_m_v_m2_n
-    balance = coupling.CoupledStep(flow, model.water_storage(grid, und.balance_porosity),
-                                   model.skeleton_storage(grid, m_v), p_old, time_s - t_old, d.theta, carried)
+    balance = coupling.CoupledStep(flow, model.water_storage(grid, walls, und.balance_porosity),
+                                   model.skeleton_storage(grid, walls, m_v), p_old, time_s - t_old, d.theta, carried,
+                                   model.tie(grid))
     trial = GridTrial(system, f"step {step.index} stage {index} (t = {time_s:g} s)", checkpoint,
                       d.trial_start == "stage", step.faces)
-    sol = coupling.solve_step(balance, trial, _balance_scale(system, grid, m_v, und.u_initial_pa) / d.balance_tolerance,
+    sol = coupling.solve_step(balance, trial, _balance_scale(system, grid, walls, m_v, und.u_initial_pa),
                               d.balance_tolerance, d.max_iterations, start_dv_m3=np.zeros(grid.n_nodes),
-                              anderson_depth=ANDERSON_DEPTH)
-    drained = drained_before + float(balance.outflow_m3(sol.p_pa)[flow.free].sum())
+                              bounds=field_bounds(step.increment_pa, step.sigma_from_pa), model=secants)
+    drained = drained_before + float(balance.outflow_m3(sol.p_pa)[flow.free].sum())  # into the held nodes and faces
     stage = _record(system, step, index, time_s, und, sol.p_pa, sol.trials, trial.steps, t0, mode="darcy",
                     theta=d.theta, drained_volume_m3=drained, balance_residual_m3=float(sol.residual_m3.sum()),
-                    model={"carried_m3": sol.residual_m3.tolist(), "stop": sol.stop, "history": sol.history})
+                    model={"carried_m3": sol.residual_m3.tolist(), "stop": sol.stop, "history": sol.history,
+                           "secants": len(secants.u)})
     if dump_path is not None:
         system.dump(dump_path, None, None, time_s)
     system.checkpoint(step.stage(index))
     return stage
 
 
-def terzaghi_nodal_ratio(system, grid, time_s: float, und: Undrained) -> np.ndarray:
-    """Terzaghi's u/u0 (Eq 40) at the nodes (Q1) of the grid's own column: depth from its drained z
-    face(s), T_v = c_v t / d^2 with d the grid's drainage path (the inset boundary when the drained
-    face sits at the grains' centres)."""
+def terzaghi_nodal_ratio(system, grid, walls_m, time_s: float, und: Undrained) -> np.ndarray:
+    """Terzaghi's u/u0 (Eq 40) at the nodes: depth from the drained z face(s) where p = 0 is held (the
+    wall, or the grains' centres with that inset), T_v = c_v t / d^2 with d from there."""
+    model = system.field_model
     drained = system.scene.fluid.drained()
     z = grid.node_positions_m()[:, 2]
-    lo, hi = grid.lo_m[2], grid.lo_m[2] + grid.lengths_m[2]
+    lo, hi = walls_m[4] + model.insets_m[4], walls_m[5] - model.insets_m[5]
     if drained == ["zlo"]:
         depth, path = z - lo, hi - lo
     else:
         depth, path = hi - z, (hi - lo) / (2 if len(drained) == 2 else 1)
     tv = float(terzaghi.time_factor(time_s, und.c_v_m2_s, path))
-    return np.array([terzaghi.pore_pressure_ratio(min(dz / path, 2.0), tv) for dz in depth])
+    return np.array([terzaghi.pore_pressure_ratio(min(max(dz, 0.0) / path, 2.0), tv) for dz in depth])
 
 
 def grid_terzaghi_stage(system, step: Step, index: int, time_s: float, und: Undrained, previous: Stage | None,
@@ -217,10 +242,11 @@ def grid_terzaghi_stage(system, step: Step, index: int, time_s: float, und: Undr
     model = system.field_model
     system.restore(step.stage_start(index))
     system.set_faces(step.faces)
-    grid = model.grid(system.walls()["position_m"])
+    walls = system.walls()["position_m"]
+    grid = model.grid(walls)
     if model.degree != 1:
         raise ValueError("dissipation.mode = \"terzaghi\" on a grid prescribes nodal values: fluid.grid_shape = \"q1\"")
-    p = np.asarray(und.nodal_pressure_pa) * terzaghi_nodal_ratio(system, grid, time_s, und)
+    p = np.asarray(und.nodal_pressure_pa) * terzaghi_nodal_ratio(system, grid, walls, time_s, und)
     trial = GridTrial(system, f"stage {index} (t = {time_s:g} s)", None, False, step.faces)
     trial(p)
     stage = _record(system, step, index, time_s, und, p, 1, trial.steps, t0, mode="terzaghi",

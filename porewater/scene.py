@@ -330,11 +330,16 @@ class Fluid(_Section):
         "q1", "grid: shape functions, trilinear (q1, nodal values) or quadratic B-splines (C1)")
     grain_average: bool = key(True, "grid: the pressure gradient a grain feels averaged over the cube of its "
                               "volume (no jump as it crosses a cell face), else taken at its centre")
-    drained_boundary: Literal["wall", "grain_centres"] = key(
-        "grain_centres", "grid: where a drained face holds p = 0: at the wall, or at the centres of the grains "
-        "against it (the grid inset by the mean radius; the wall feels p there, 0; docs/method.md s.11)")
+    drained_boundary: Literal["cell_centres", "wall", "grain_centres"] = key(
+        "cell_centres", "grid: the nodes at the cells' centres, a drained face reached through its half cell and "
+        "each wall feeling the field beside it (cell_centres: the finite-volume form's boundary), or nodes at the "
+        "walls with p = 0 held at a drained wall (wall) or at the centres of the grains against it (grain_centres, "
+        "the grid inset by the mean radius; the wall feels p there, 0); docs/method.md s.11")
+    grain_weights: Literal["local", "uniform"] = key(
+        "local", "grid: the mixture volume w_g each grain stands for: each node's int N_i dV shared by its grains "
+        "(local: a grain where the packing is sparse, against a wall, stands for more), or V_g / (1 - n) (uniform)")
     face_loads: Literal["consistent", "exact"] = key(
-        "consistent", "grid: each wall's load int p dA plus what the grains' quadrature leaves of each node's "
+        "exact", "grid: each wall's load int p dA plus what the grains' quadrature leaves of each node's "
         "gradient (the field's net force on grains and walls zero for every p), or int p dA alone "
         "(docs/method.md s.11)")
     drained_faces: list[FaceName] | None = key(
@@ -431,6 +436,10 @@ class Dem(_Section):
     max_steps: int = key(200_000, "most DEM steps of one equilibration; more is an error naming the stage",
                          ge=1)
     neighbor_skin_fraction: float = key(0.1, "neighbour-list skin as a fraction of the radius", gt=0)
+    field_ramp_steps: int = key(
+        0, "grid: DEM steps over which a change of the nodal pressures is ramped in before equilibrium is "
+        "checked (0: at once; a ramp with a servoed wall lets the wall load the skeleton before the field "
+        "arrives)", ge=0)
     # Pseudo-static stages: masses only change the path to equilibrium (docs/method.md).
     density_scaling: bool = key(False, "scale a wet particle's mass with its water stiffness, "
                                 "m (1 + 2 K_w / K_ball), so the time step stays the dry one")
@@ -461,7 +470,7 @@ class Scene(_Section):
     def _geometry(self):
         rows = self.packing.rows
         if self.fluid.grid:
-            from .field import check_grid
+            from .field_checks import check_grid
 
             check_grid(self)
         elif self.dissipation.layers is None:

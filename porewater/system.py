@@ -104,7 +104,7 @@ class OedometerSystem(Building, Measures, FieldSystem):
             self.define_field()  # the grid's field (docs/method.md s.11)
         else:
             e.fragment("pressure", layers=s.dissipation.layers)  # the layers' boundaries (and field)
-            self._apply_band_exclusion()
+        self._apply_band_exclusion()
         e.fragment("walls", **dict(zip(WALLS, walls)), kn_contact=self.stiffness.ball_wall_n_m,
                    wall_water=self.stiffness.wall_water_option(), gain=s.dem.servo_gain,
                    vmax=1e-3 * self.radius_m / self.timestep(0.0), check_every=s.dem.check_every)
@@ -134,6 +134,8 @@ class OedometerSystem(Building, Measures, FieldSystem):
             checks, reference = d.consecutive_checks, d.unbalanced_reference
         self.engine.fragment("equilibrium_criterion", unbalanced_ratio=unbalanced_ratio,
                              servo_tolerance=servo_tolerance, consecutive_checks=checks, reference=reference)
+        if self.grid_field:  # no equilibrium while the field's pressure change is still ramping in
+            self.field_criterion(checks)
 
     # --- checkpoints --------------------------------------------------------------------
     def checkpoint(self, name: str) -> None:

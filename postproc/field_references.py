@@ -22,8 +22,7 @@ from porewater.grid_stages import analytic, drainage_path, load_axis
 
 from . import barron, mandel, terzaghi
 from .finite_volume import symmetric_part
-from .grid_flow import drain_equivalent_radius_m, mass
-from .mandel_grid import MandelSkeleton
+from .grid_flow import drain_equivalent_radius_m
 
 
 @dataclass
@@ -61,41 +60,47 @@ def _steps(flow, a, water, p0, times_s, theta: float):
     return out
 
 
-def mandel_skeleton(model, calibration, und):
-    grid = model.grid(und.walls_m)
-    e, nu = calibration.youngs_modulus_pa, calibration.poisson_ratio
-    return grid, MandelSkeleton(grid, e / (2 * (1 + nu)), nu, und.increment_pa)
+def mandel_volumes(model, grid, walls_m, shear_modulus_pa: float, nu: float, vertical_stress_pa: float):
+    """Mandel's plane-strain skeleton on the run's grid (postproc.mandel_grid's reduction, the field
+    extended to the walls): V(p) = A p + v0 and eps_zz(p) = e p + e0 (tension positive)."""
+    lam = 2 * shear_modulus_pa * nu / (1 - 2 * nu)
+    g = shear_modulus_pa
+    c1 = 4 * g * (lam + g) / (lam + 2 * g)
+    c2 = -2 * g / (lam + 2 * g)
+    m = model.mass(grid, walls_m).toarray()
+    v = m.sum(axis=1)
+    e = -c2 * v / v.sum() / c1  # d eps_zz / dp
+    e0 = -vertical_stress_pa / c1
+    a = (m + 2 * g * np.outer(v, e)) / (lam + 2 * g)
+    return a, 2 * g * e0 * v / (lam + 2 * g), e, e0
 
 
 def same_discretisation(scene, model, calibration, und, times_s) -> Reference | None:
     kind = analytic(scene)
     theta = scene.dissipation.theta
+    walls = und.walls_m
+    grid = model.grid(walls)
+    water = model.water_storage(grid, walls, calibration.porosity)
+    flow = model.flow(grid, walls)
     if kind == "mandel":
-        grid, sk = mandel_skeleton(model, calibration, und)
-        if not np.isfinite(sk.shear_modulus_pa):
+        e_mod, nu = calibration.youngs_modulus_pa, calibration.poisson_ratio
+        if not np.isfinite(e_mod):
             return None
-        m = mass(grid).toarray()
-        n_vol = grid.node_volumes_m3()
-        v0 = sk.volumes(np.zeros(grid.n_nodes), m)
-        a = np.column_stack([sk.volumes(np.eye(grid.n_nodes)[j], m) - v0 for j in range(grid.n_nodes)])
-        water = model.water_storage(grid, calibration.porosity)
+        a, v0, e, e0 = mandel_volumes(model, grid, walls, e_mod / (2 * (1 + nu)), nu, und.increment_pa)
         p0 = np.linalg.solve(a + water.toarray(), -v0)
-        ps = _steps(model.flow(grid), a, water, p0, times_s, theta)
-        eps0 = sk.vertical_strain(p0)
-        settle = np.array([und.height_m * (eps0 - sk.vertical_strain(p)) for p in ps])
-        del n_vol
-        return Reference("mandel_grid (E, nu, the run's grid)", settle, np.array([model.centre_value(grid, p) for p in ps]), p0)
-    grid = model.grid(und.walls_m)
+        ps = _steps(flow, a, water, p0, times_s, theta)
+        settle = np.array([und.height_m * (e @ (p0 - p)) for p in ps])
+        return Reference("mandel_grid (E, nu, the run's grid)", settle, np.array([model.centre_value(grid, p) for p in ps]),
+                         p0)
     if calibration.grid_storage_m3_pa and len(calibration.grid_storage_m3_pa) == grid.n_nodes:
         s, label = symmetric_part(np.asarray(calibration.grid_storage_m3_pa)), "the dry sample's measured storage"
     else:
-        s, label = calibration.m_v_m2_n * mass(grid).toarray(), "m_v M (the dry m_v)"
-    water = model.water_storage(grid, calibration.porosity)
+        s, label = calibration.m_v_m2_n * model.mass(grid, walls).toarray(), "m_v M (the dry m_v)"
     d_sigma = scene.load.stress_increment_pa
     p0 = np.linalg.solve(s + water.toarray(), s @ np.full(grid.n_nodes, d_sigma))
-    ps = _steps(model.flow(grid), s, water, p0, times_s, theta)
+    ps = _steps(flow, s, water, p0, times_s, theta)
     axis = load_axis(scene)
-    area = np.prod([und.walls_m[2 * a + 1] - und.walls_m[2 * a] for a in range(3) if a != axis])
+    area = np.prod([walls[2 * a + 1] - walls[2 * a] for a in range(3) if a != axis])
     settle = np.array([np.sum(s @ (p0 - p)) / area for p in ps])
     return Reference(label, settle, np.array([model.centre_value(grid, p) for p in ps]), p0)
 
