@@ -33,6 +33,12 @@ def check_grid(scene) -> None:
             raise ValueError(f"fluid.grid_cells = {list(f.grid_cells)}: the cells are {h * 1e3:.3g} mm along "
                              f"{'xyz'[a]}, less than {rule}, {least * 1e3:.3g} mm: at most "
                              f"{int((walls[2 * a + 1] - walls[2 * a]) / least)} cells along {'xyz'[a]}")
+    if f.drained_boundary == "cell_centres":
+        for face in f.drained():
+            a = ("xlo", "xhi", "ylo", "yhi", "zlo", "zhi").index(face) // 2
+            if f.grid_cells[a] < 2:
+                raise ValueError(f"fluid.grid_cells = {list(f.grid_cells)}: one cell along {'xyz'[a]}, which drains "
+                                 f"through {face}: the cells' centres carry the nodes, so a drained axis needs two or more")
     if d.mode == "darcy" and not f.drained() and not f.drain_xy_m:
         raise ValueError("fluid.drained_faces: no drained face and no drain (fluid.drain_xy_m) in darcy mode: the "
                          "water cannot leave")

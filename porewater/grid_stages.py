@@ -220,18 +220,43 @@ def grid_darcy_stage(system, step: Step, index: int, time_s: float, und: Undrain
 
 
 def terzaghi_nodal_ratio(system, grid, walls_m, time_s: float, und: Undrained) -> np.ndarray:
-    """Terzaghi's u/u0 (Eq 40) at the nodes: depth from the drained z face(s) where p = 0 is held (the
-    wall, or the grains' centres with that inset), T_v = c_v t / d^2 with d from there."""
+    """Terzaghi's u/u0 (Eq 40) as the field represents it: each node the mean of u over its function,
+    p_i = int N_i u dz / int N_i dz (the lumped L2 projection: the profile's mean kept, monotone; the
+    consistent one oscillates where the profile is steep), the z functions extended constantly to
+    the walls, Gauss points on each cell and strip; a node held at 0 on a drained face kept so;
+    uniform across x and y. Point values would misstate the mean where the profile is steep (the
+    first stages), and the skeleton settles by the mean."""
+    from numpy.polynomial.legendre import leggauss
+
     model = system.field_model
     drained = system.scene.fluid.drained()
-    z = grid.node_positions_m()[:, 2]
-    lo, hi = walls_m[4] + model.insets_m[4], walls_m[5] - model.insets_m[5]
-    if drained == ["zlo"]:
-        depth, path = z - lo, hi - lo
-    else:
-        depth, path = hi - z, (hi - lo) / (2 if len(drained) == 2 else 1)
+    lo, hi = walls_m[4] + model.insets_m[4], walls_m[5] - model.insets_m[5]  # where p = 0 is held
+    both = len(drained) == 2
+    path = (hi - lo) / (2 if both else 1)
     tv = float(terzaghi.time_factor(time_s, und.c_v_m2_s, path))
-    return np.array([terzaghi.pore_pressure_ratio(min(max(dz, 0.0) / path, 2.0), tv) for dz in depth])
+
+    def exact(z):
+        depth = (z - lo) if drained == ["zlo"] else (hi - z)
+        inside = (depth >= 0) & (depth <= 2 * path)
+        return np.where(inside, terzaghi.pore_pressure_ratio(np.clip(depth / path, 0, 2), tv), 0.0)
+
+    knots = np.unique(np.r_[walls_m[4], grid.lo_m[2] + grid.lengths_m[2] * np.linspace(0, 1, grid.cells[2] + 1),
+                            lo, hi, walls_m[5]])
+    xg, wg = leggauss(12)
+    z = (0.5 * (knots[1:, None] + knots[:-1, None]) + 0.5 * np.diff(knots)[:, None] * xg).ravel()
+    w = (0.5 * np.diff(knots)[:, None] * wg).ravel()
+    centre = grid.lo_m + 0.5 * grid.lengths_m
+    points = np.column_stack([np.full_like(z, centre[0]), np.full_like(z, centre[1]), z])
+    nz = grid.functions[2]
+    shape = grid.shape(points).toarray().reshape(len(z), *grid.functions).sum(axis=(1, 2))  # z functions
+    lumped = shape.T @ w
+    rhs = shape.T @ (w * exact(z))
+    held = np.zeros(nz, bool)
+    if not model.centred[2]:  # a vertex grid holds its drained face's node at 0
+        held[[0] if drained == ["zlo"] else [-1] if drained == ["zhi"] else [0, -1]] = True
+    ratio = np.zeros(nz)
+    ratio[~held] = rhs[~held] / lumped[~held]
+    return np.broadcast_to(ratio, grid.functions).ravel()
 
 
 def grid_terzaghi_stage(system, step: Step, index: int, time_s: float, und: Undrained, previous: Stage | None,

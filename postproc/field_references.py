@@ -75,7 +75,7 @@ def mandel_volumes(model, grid, walls_m, shear_modulus_pa: float, nu: float, ver
     return a, 2 * g * e0 * v / (lam + 2 * g), e, e0
 
 
-def same_discretisation(scene, model, calibration, und, times_s) -> Reference | None:
+def same_discretisation(scene, model, calibration, und, times_s, measured: bool = True) -> Reference | None:
     kind = analytic(scene)
     theta = scene.dissipation.theta
     walls = und.walls_m
@@ -92,17 +92,35 @@ def same_discretisation(scene, model, calibration, und, times_s) -> Reference | 
         settle = np.array([und.height_m * (e @ (p0 - p)) for p in ps])
         return Reference("mandel_grid (E, nu, the run's grid)", settle, np.array([model.centre_value(grid, p) for p in ps]),
                          p0)
-    if calibration.grid_storage_m3_pa and len(calibration.grid_storage_m3_pa) == grid.n_nodes:
-        s, label = symmetric_part(np.asarray(calibration.grid_storage_m3_pa)), "the dry sample's measured storage"
+    tie = model.tie(grid)  # the solver's unknowns: a measured storage is over them
+    storage = calibration.grid_storage_m3_pa
+    if measured and storage and len(storage) == tie.shape[1]:
+        s, label = symmetric_part(np.asarray(storage)), "the dry sample's measured storage"
     else:
-        s, label = calibration.m_v_m2_n * model.mass(grid, walls).toarray(), "m_v M (the dry m_v)"
+        s, label = calibration.m_v_m2_n * (tie.T @ model.mass(grid, walls) @ tie).toarray(), "m_v M (the dry m_v)"
     d_sigma = scene.load.stress_increment_pa
-    p0 = np.linalg.solve(s + water.toarray(), s @ np.full(grid.n_nodes, d_sigma))
-    ps = _steps(flow, s, water, p0, times_s, theta)
+    water_q = (tie.T @ water @ tie).tocsr()
+    flow_q = _QFlow(flow, tie)
+    q0 = np.linalg.solve(s + water_q.toarray(), s @ np.full(tie.shape[1], d_sigma))
+    qs = _steps(flow_q, s, water_q, q0, times_s, theta)
     axis = load_axis(scene)
     area = np.prod([walls[2 * a + 1] - walls[2 * a] for a in range(3) if a != axis])
-    settle = np.array([np.sum(s @ (p0 - p)) / area for p in ps])
-    return Reference(label, settle, np.array([model.centre_value(grid, p) for p in ps]), p0)
+    settle = np.array([np.sum(s @ (q0 - q)) / area for q in qs])
+    return Reference(label, settle, np.array([model.centre_value(grid, tie @ q) for q in qs]), tie @ q0)
+
+
+class _QFlow:
+    """The flow over the tie's unknowns: K_q = T^T K T, an unknown held when any of its nodes is."""
+
+    def __init__(self, flow, tie):
+        self.conductance_matrix = (tie.T @ flow.conductance_matrix @ tie).tocsr()
+        self.fixed = np.asarray(tie.T @ flow.fixed.astype(float)).ravel() > 0
+        self.free = ~self.fixed
+
+    def held(self, q):
+        out = np.array(q, float)
+        out[self.fixed] = 0.0
+        return out
 
 
 def mandel_parameters(scene, calibration, und) -> dict:

@@ -33,13 +33,23 @@ def write_grid_report(data, step) -> dict:
     rows = pd.DataFrame([s.row() for s in stages])
     kind = analytic(scene)
     extra: dict = {"analytic": kind}
-    reference = refs.same_discretisation(scene, model, calibration, und, rows["time_s"].to_numpy())
+    times = rows["time_s"].to_numpy()
+    reference = refs.same_discretisation(scene, model, calibration, und, times)
     if reference is not None:
         rows["settlement_reference_m"] = reference.settlement_m
         rows["p_center_reference_pa"] = reference.p_center_pa
         err = np.abs(rows["settlement_m"] - rows["settlement_reference_m"]) / und.s_final_m
         extra.update(settlement_reference_max_error=float(err.max()),
                      settlement_reference_rms_error=float(np.sqrt(np.mean(err**2))), reference=reference.kind)
+        if calibration.grid_storage_m3_pa:  # and the uniform dry m_v's, beside the measured storage's
+            uniform = refs.same_discretisation(scene, model, calibration, und, times, measured=False)
+            rows["settlement_reference_mv_m"] = uniform.settlement_m
+            err = np.abs(rows["settlement_m"] - rows["settlement_reference_mv_m"]) / und.s_final_m
+            extra.update(settlement_reference_mv_max_error=float(err.max()),
+                         settlement_reference_mv_rms_error=float(np.sqrt(np.mean(err**2))),
+                         storage_sum_over_m_v_v=float(np.sum(calibration.grid_storage_m3_pa)
+                                                      / (calibration.m_v_m2_n * np.prod(np.diff(np.reshape(und.walls_m, (3, 2))))))
+                         )
     closed = refs.closed_form(scene, model, calibration, und, rows["time_s"].to_numpy())
     if closed is not None:
         for name, values in closed.columns.items():
