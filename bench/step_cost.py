@@ -3,9 +3,13 @@
 lattice (r = 1.5 mm, Table 1) between the oedometer walls, in one process, with granular
 contacts only (bare), with granular + water under hybrid/overlay (overlay) and with the
 two in one contact loop, pair gran/hooke/history/water (fused); water active, K_w = 264
-K_ball; the three interleaved in one run, same steps, best of the repeats.
-Last lines: water_overhead_ratio=X (overlay / bare, target X <= 1.2) and
-fused_overhead_ratio=X (fused / bare, target X <= 1.10)."""
+K_ball; and the fused pair with the grid's pore-pressure field (fix water/field, docs/plugin.md:
+the scenes' defaults, cells' centres on 5 x 5 x 5 cells, the gradient averaged over each grain, local
+weights, nodal pressures varying in x, y and z, the nodes' volume changes accumulated); the four
+interleaved in one run, same steps, best of the repeats.
+Last lines: water_overhead_ratio=X (overlay / bare, target X <= 1.2),
+fused_overhead_ratio=X (fused / bare, target X <= 1.10) and
+field_overhead_ratio=X (field / the same fused pair without it, target X <= 1.10)."""
 from __future__ import annotations
 
 import os
@@ -16,6 +20,8 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import argparse
 import time
 
+import numpy as np
+
 from porewater.contacts import critical_timestep
 from porewater.engine import Engine
 
@@ -23,13 +29,15 @@ K_BALL, K_WALL, RADIUS, DENSITY = 1.4e5, 7.0e5, 1.5e-3, 2650.0
 NX, NY, NZ = 25, 25, 5
 
 
-KINDS = ("bare", "overlay", "fused")
+KINDS = ("bare", "overlay", "fused", "fused_dry", "field")
 LABELS = {"bare": "granular only", "overlay": "granular + water (hybrid/overlay)",
-          "fused": "gran/hooke/history/water (fused)"}
+          "fused": "gran/hooke/history/water (fused)", "fused_dry": "fused, K_w = 0 (the field's pair)",
+          "field": "fused, K_w = 0 + fix water/field (5 x 5 x 5)"}
+FIELD_CELLS = (5, 5, 5)
 
 
 def build(kind: str) -> tuple[Engine, float]:
-    water = kind != "bare"
+    water = kind in ("overlay", "fused")
     e = Engine()
     d = 2 * RADIUS
     walls = dict(xlo=0.0, xhi=NX * d, ylo=0.0, yhi=NY * d, zlo=0.0, zhi=NZ * d)
@@ -38,12 +46,21 @@ def build(kind: str) -> tuple[Engine, float]:
                box_lo_z=-m, box_hi_z=NZ * d + m)
     e.fragment("lattice", diameter_m=d, density_kg_m3=DENSITY, nx=NX, ny=NY, nz=NZ)
     e.fragment("water_properties")
-    if water:
+    if kind in ("field", "fused_dry"):
+        pass  # the fused pair, below, with the field
+    elif water:
         e.fragment("contacts" if kind == "overlay" else "contacts_fused", water_state="",
                    kn_contact=0.5 * K_BALL, kt_contact=0.5 * K_BALL, friction=0.5, skin_m=0.1 * RADIUS)
-    else:  # the same solid contact without the overlay
+    elif kind == "bare":  # the same solid contact without the overlay
         e.command(f"pair_style gran/hooke/history {0.5 * K_BALL} {0.5 * K_BALL} 0.0 0.0 0.5 0",
                   "pair_coeff * *", f"neighbor {0.1 * RADIUS} bin", "neigh_modify delay 0 every 1 check yes")
+    if kind in ("field", "fused_dry"):  # the water as the grid's field: the fused pair, K_w = 0
+        e.fragment("contacts_fused", water_state="", kn_contact=0.5 * K_BALL, kt_contact=0.5 * K_BALL, friction=0.5,
+                   skin_m=0.1 * RADIUS)
+    if kind == "field":  # before the walls: they take its face loads
+        cells = " ".join(str(n - 1) for n in FIELD_CELLS)  # the cells' centres carry the nodes
+        e.fragment("field", cells=cells, degree=1, average="yes", weights="local", loads="exact",
+                   insets="centre x centre y centre z")
     e.fragment("walls", **walls, kn_contact=K_BALL * K_WALL / (K_BALL + K_WALL),
                wall_water="rigid", gain=0.5, vmax=1.0, check_every=25)
     e.fragment("integrate", damping=0.7)
@@ -56,6 +73,12 @@ def build(kind: str) -> tuple[Engine, float]:
         e.command("activate_water")
         e.atoms("d_kw")[:] = kw
         e.command("fix_modify walls servo zhi 1.1e5", "run 200")
+    if kind == "field":
+        n = int(np.prod(np.array(FIELD_CELLS)))
+        x, y, z = np.meshgrid(*(np.linspace(0, 1, k) for k in FIELD_CELLS), indexing="ij")
+        p = 1e5 * (1 - 0.5 * z - 0.2 * x * y).ravel()[:n]
+        e.command("fix_modify field pressure " + " ".join(repr(float(v)) for v in p),
+                  "fix_modify walls servo zhi 1.1e5", "run 200")
     return e, dt
 
 
@@ -83,6 +106,7 @@ def main() -> None:
         e.close()
     print(f"water_overhead_ratio={best['overlay'] / best['bare']:.3f}")
     print(f"fused_overhead_ratio={best['fused'] / best['bare']:.3f}")
+    print(f"field_overhead_ratio={best['field'] / best['fused_dry']:.3f}")
 
 
 if __name__ == "__main__":

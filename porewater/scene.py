@@ -335,9 +335,10 @@ class Fluid(_Section):
         "each wall feeling the field beside it (cell_centres: the finite-volume form's boundary), or nodes at the "
         "walls with p = 0 held at a drained wall (wall) or at the centres of the grains against it (grain_centres, "
         "the grid inset by the mean radius; the wall feels p there, 0); docs/method.md s.11")
-    grain_weights: Literal["local", "uniform"] = key(
-        "local", "grid: the mixture volume w_g each grain stands for: each node's int N_i dV shared by its grains "
-        "(local: a grain where the packing is sparse, against a wall, stands for more), or V_g / (1 - n) (uniform)")
+    grain_weights: Literal["uniform", "local"] = key(
+        "uniform", "grid: the mixture volume w_g each grain stands for: V_g / (1 - n) (uniform), or each node's "
+        "int N_i dV shared by its grains (local: a grain where the packing is sparse, against a wall, stands for "
+        "more; with cell_centres it hands the strip beside a wall to grains that feel a gradient: docs/method.md s.11)")
     face_loads: Literal["consistent", "exact"] = key(
         "exact", "grid: each wall's load int p dA plus what the grains' quadrature leaves of each node's "
         "gradient (the field's net force on grains and walls zero for every p), or int p dA alone "
