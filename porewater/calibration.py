@@ -50,7 +50,7 @@ def seat(system) -> tuple[Seated, float]:
 def needs_storage(scene) -> bool:
     """The field's darcy mode on a random sample or one's own: its finite-volume reference takes
     the layers' storage measured on the dry sample (a lattice's follows from the chain); on a grid,
-    a 1D one's nodes (more nodes' columns would cost an equilibrium each)."""
+    a 1D one's node layers (porewater.grid_calibration)."""
     if not (scene.water.model == "pressure" and scene.dissipation.mode == "darcy" and scene.packing.kind != "lattice"
             and scene.load.schedule_pa is None):
         return False

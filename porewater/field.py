@@ -87,7 +87,14 @@ class FieldModel:
             perm = np.broadcast_to(np.asarray(k[::-1], float), cells).copy()  # bottom cell first along z
         else:
             perm = np.full(cells, float(k))
-        model = cls(cells, degree, f.grain_average, f.face_loads, f.grain_weights, insets, centred, drained, (), perm,
+        # two opposite walls both servoed (held): a net horizontal force of the grains' quadrature
+        # would drift the sample between them (measured on mandel: 0.15 % servo errors, 70 um of
+        # drift); consistent loads leave none
+        axes = {("xlo", "xhi", "ylo", "yhi", "zlo", "zhi").index(w) // 2 for w in [scene.load.face, *scene.load.held_faces]}
+        opposed = any(sum(w in [scene.load.face, *scene.load.held_faces] for w in FACES[2 * a:2 * a + 2]) == 2
+                      for a in axes)
+        loads = "consistent" if opposed else f.face_loads
+        model = cls(cells, degree, f.grain_average, loads, f.grain_weights, insets, centred, drained, (), perm,
                     f.water_unit_weight_n_m3, f.water_compressibility_m2_n)
         grid = model.grid(initial_walls(scene))
         fractions = tuple(tuple((v - grid.lo_m[a]) / grid.lengths_m[a] for a, v in enumerate(xy))
@@ -216,3 +223,30 @@ class FieldModel:
         return float((grid.shape(centre[None]) @ np.asarray(p, float))[0])
 
 
+def load_axis(scene) -> int:
+    """The axis of the loaded face (load.face): the one the sample settles along."""
+    return ("xlo", "xhi", "ylo", "yhi", "zlo", "zhi").index(scene.load.face) // 2
+
+
+def length(walls_m, axis: int) -> float:
+    return float(walls_m[2 * axis + 1] - walls_m[2 * axis])
+
+
+def analytic(scene) -> str:
+    """The closed form a grid scene is checked against: mandel (held faces), barron (drains),
+    terzaghi (drained faces on the load axis only), or none."""
+    f, axis = scene.fluid, load_axis(scene)
+    if scene.load.held_faces:
+        return "mandel"
+    if f.drain_xy_m:
+        return "barron"
+    drained = f.drained()
+    if drained and all(("xlo", "xhi", "ylo", "yhi", "zlo", "zhi").index(face) // 2 == axis for face in drained):
+        return "terzaghi"
+    return "none"
+
+
+def drainage_path(scene, walls_m) -> float:
+    """Terzaghi's d: the sample's length along the load axis, halved when both its faces drain."""
+    both = len(scene.fluid.drained()) == 2
+    return length(walls_m, load_axis(scene)) / (2 if both else 1)

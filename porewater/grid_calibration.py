@@ -9,8 +9,7 @@ import numpy as np
 from .protocol import SEATED, Face, oedometer_faces
 from .records import Seated
 
-GRID_STORAGE_STATE = "calibrated_grid_storage"  # the dry loaded state the storage's columns start from
-GRID_STORAGE_CELLS = 20  # a 1D grid's storage costs an equilibrium per node layer: up to this many
+GRID_STORAGE_CELLS = 20  # the 1D grids whose dry storage per node layer the reference takes
 
 
 def one_d_faces(scene, sigma_pa: float) -> tuple[Face, ...]:
@@ -45,29 +44,28 @@ def elastic_moduli(system, seated: Seated, loaded_pa: float) -> tuple[tuple[floa
 
 
 def grid_dry_storage(system, seated: Seated, d_sigma_pa: float) -> tuple[list[list[float]], int]:
-    """A 1D grid's storage on the dry sample, S_jk = -dV_j / dp_k (m3/Pa) over the solver's unknowns
-    (a node layer across the tied axes, porewater.field.FieldModel.tie): the loaded face to the
-    seating stress plus d_sigma with every nodal pressure at d_sigma (the skeleton keeps its seated
-    effective stress), then each unknown's nodes in turn taken to 0 from that state (its skeleton
-    loaded as consolidation loads it): column k is the unknowns' volume change over d_sigma."""
+    """A 1D grid's storage measured on the dry sample over the solver's unknowns (a node layer across
+    the tied axes, porewater.field.FieldModel.tie), S = D M D with D = diag(m_v,j)^(1/2) (m3/Pa):
+    each unknown's own m_v from one 1D loading, the loaded face to the seating stress plus d_sigma
+    with every nodal pressure taken from d_sigma to 0 (the skeleton loaded as consolidation loads
+    it, from the state where the field carries d_sigma), m_v,j = -dV_j / (d_sigma V_j); M the
+    unknowns' mass matrix. Loading one layer at a time instead is not superposable on a frictional
+    skeleton (measured on predictive_1000: the columns' sum 0.78 of the whole loading's)."""
     from .grid_stages import FIELD_START
 
     s = system.scene
     model = system.field_model
-    grid = model.grid(seated.walls_m)
+    walls = np.asarray(seated.walls_m)
+    grid = model.grid(walls)
     tie = model.tie(grid).tocsc()
     system.restore(FIELD_START)
     system.set_faces(one_d_faces(s, s.load.seating_stress_pa + d_sigma_pa))
     system.set_nodal_pressures(np.full(grid.n_nodes, d_sigma_pa))
     steps = system.equilibrate("calibrate grid storage: the skeleton under the field")
-    system.checkpoint(GRID_STORAGE_STATE)
-    storage = np.empty((tie.shape[1], tie.shape[1]))
-    for k in range(tie.shape[1]):
-        system.restore(GRID_STORAGE_STATE)
-        p = np.full(grid.n_nodes, d_sigma_pa)
-        p[tie[:, k].toarray().ravel() > 0] = 0.0
-        system.set_nodal_pressures(p)
-        steps += system.equilibrate(f"calibrate grid storage: unknown {k} loaded")
-        storage[:, k] = -(tie.T @ system.volume_changes()) / d_sigma_pa
-    return storage.tolist(), steps
-
+    system.reset_volume_changes()
+    system.set_nodal_pressures(np.zeros(grid.n_nodes))
+    steps += system.equilibrate("calibrate grid storage: the field drained")
+    mass = (tie.T @ model.mass(grid, walls) @ tie).toarray()
+    m_v = -(tie.T @ system.volume_changes()) / (d_sigma_pa * mass.sum(axis=1))
+    d = np.sqrt(np.clip(m_v, 0.0, None))
+    return (d[:, None] * mass * d[None, :]).tolist(), steps

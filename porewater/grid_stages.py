@@ -2,7 +2,7 @@
 stages, each a function from the system and the records it needs to its own record, each
 restoring the checkpoint it starts from and ending in verified equilibrium and a checkpoint.
 
-- undrained: every face sealed, the load applied, the nodal pressures solved so that each node's
+- undrained: every face sealed, the load applied, one uniform pressure solved so that the sample's
   pore-volume change is the water's own compression (the balance with dt = 0);
 - darcy: one theta-step of Darcy flow on the grid solved with the DEM (porewater.coupling);
 - terzaghi: Terzaghi's p(z, t) prescribed at the nodes (only the skeleton is tested).
@@ -14,11 +14,13 @@ from __future__ import annotations
 import time
 
 import numpy as np
+import scipy.sparse as sp
 
 from postproc import mandel, terzaghi
 
 from . import coupling
 from .protocol import SEATED, Step  # noqa: F401
+from .field import analytic, drainage_path, length, load_axis  # noqa: F401  (re-exported)
 from .records import Calibration, Stage, Undrained
 from .undrained import exclude_rattlers, field_bounds
 
@@ -44,35 +46,6 @@ class GridTrial:
         s.set_nodal_pressures(p_pa)
         self.steps += s.equilibrate(f"{self.label}, trial {self.trials}")
         return s.volume_changes()
-
-
-def load_axis(scene) -> int:
-    """The axis of the loaded face (load.face): the one the sample settles along."""
-    return ("xlo", "xhi", "ylo", "yhi", "zlo", "zhi").index(scene.load.face) // 2
-
-
-def length(walls_m, axis: int) -> float:
-    return float(walls_m[2 * axis + 1] - walls_m[2 * axis])
-
-
-def analytic(scene) -> str:
-    """The closed form a grid scene is checked against: mandel (held faces), barron (drains),
-    terzaghi (drained faces on the load axis only), or none."""
-    f, axis = scene.fluid, load_axis(scene)
-    if scene.load.held_faces:
-        return "mandel"
-    if f.drain_xy_m:
-        return "barron"
-    drained = f.drained()
-    if drained and all(("xlo", "xhi", "ylo", "yhi", "zlo", "zhi").index(face) // 2 == axis for face in drained):
-        return "terzaghi"
-    return "none"
-
-
-def drainage_path(scene, walls_m) -> float:
-    """Terzaghi's d: the sample's length along the load axis, halved when both its faces drain."""
-    both = len(scene.fluid.drained()) == 2
-    return length(walls_m, load_axis(scene)) / (2 if both else 1)
 
 
 def undrained_guess(scene, calibration: Calibration, d_sigma: float) -> float:
@@ -115,8 +88,13 @@ def grid_undrained(system, step: Step, seated, calibration: Calibration) -> Undr
     d_sigma = step.increment_pa
     guess = undrained_guess(s, calibration, d_sigma)
     m_v, n = calibration.m_v_m2_n, calibration.porosity
+    # one unknown: sealed, the water cannot move, and the sample's total balance sets one pressure
+    # (Skempton's B is the bulk's: METHOD.md s.7's undrained cell); node by node the DEM's scatter
+    # drives pressures that differ by tens of per cent (measured on mini_mandel: 0.29 to 0.74 of
+    # the increment) and with them seepage forces the undrained state has none of
+    uniform = sp.csr_matrix(np.ones((grid.n_nodes, 1)))
     balance = coupling.CoupledStep(flow, model.water_storage(grid, walls0, n), model.skeleton_storage(grid, walls0, m_v),
-                                   np.zeros(grid.n_nodes), 0.0, 1.0, np.zeros(grid.n_nodes), model.tie(grid))
+                                   np.zeros(grid.n_nodes), 0.0, 1.0, np.zeros(grid.n_nodes), uniform)
     # every trial from the seated state: a frictional skeleton's trial-and-error cycles would ratchet it
     trial = GridTrial(system, f"step {step.index} undrained field", FIELD_START, True, step.faces)
     secants = coupling.SecantModel()

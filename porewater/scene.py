@@ -340,9 +340,9 @@ class Fluid(_Section):
         "int N_i dV shared by its grains (local: a grain where the packing is sparse, against a wall, stands for "
         "more; with cell_centres it hands the strip beside a wall to grains that feel a gradient: docs/method.md s.11)")
     face_loads: Literal["consistent", "exact"] = key(
-        "exact", "grid: each wall's load int p dA plus what the grains' quadrature leaves of each node's "
-        "gradient (the field's net force on grains and walls zero for every p), or int p dA alone "
-        "(docs/method.md s.11)")
+        "exact", "grid: each wall's load int p dA alone, or plus what the grains' quadrature leaves of each node's "
+        "gradient (consistent: the field's net force on grains and walls zero for every p; always with two "
+        "opposite walls servoed, between which a net force would drift the sample; docs/method.md s.11)")
     drained_faces: list[FaceName] | None = key(
         None, "grid: the faces the water leaves through (p = 0), any of xlo xhi ylo yhi zlo zhi; default "
         "fluid.drainage's (top: zhi, bottom: zlo, both)")

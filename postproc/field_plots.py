@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from porewater.grid_stages import load_axis
+from porewater.field import load_axis
 
 from .plots import _save, plt
 

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from porewater.grid_stages import analytic, drainage_path, load_axis
+from porewater.field import analytic, drainage_path, load_axis
 
 from . import barron, mandel, terzaghi
 from .finite_volume import symmetric_part
@@ -174,6 +174,24 @@ def closed_form(scene, model, calibration, und, times_s) -> Closed | None:
                       {"barron": {"drain_radius_m": r_w, "equivalent_diameter_m": d_e, "n": n,
                                   "mu": barron.mu_equal_strain(n), "c_h_m2_s": c_h}})
     return None
+
+
+def mandel_checks(rows, und, closed, s_final_m: float) -> dict:
+    """Issue 20's Mandel checks, in units of the closed form's p0: the undrained centre pressure
+    against p0 = B (1 + nu_u) d_sigma / 3, the centre pressure at every stage, its peak (above the
+    undrained value, and against the closed form's), the plates' settlement in units of its final."""
+    mp = closed.summary["mandel"]
+    p0 = mp["p0_pa"]
+    centre = rows["p_center_pa"].to_numpy()
+    peak = float(centre.max())
+    settle = np.abs(rows["settlement_m"] - rows["settlement_analytic_m"]) / s_final_m
+    return {"mandel_p0_dem_pa": und.p_center_pa, "mandel_p0_error": abs(und.p_center_pa - p0) / p0,
+            "mandel_centre_max_error": float(np.max(np.abs(centre - rows["p_center_analytic_pa"]) / p0)),
+            "mandel_peak_over_undrained": peak / und.p_center_pa,
+            "mandel_peak_dem_over_p0": peak / p0, "mandel_peak_error": abs(peak / p0 - mp["peak_ratio"]),
+            "mandel_peak_time_s": float(rows["time_s"].to_numpy()[int(np.argmax(centre))]),
+            "mandel_settlement_max_error": float(settle.max()),
+            "mandel_settlement_rms_error": float(np.sqrt(np.mean(settle**2)))}
 
 
 def _values(grid, p) -> np.ndarray:

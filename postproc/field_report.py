@@ -14,8 +14,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from porewater.field import FieldModel
-from porewater.grid_stages import analytic
+from porewater.field import FieldModel, analytic
 from porewater.protocol import CALIBRATED, SEATED
 from porewater.rundir import scene_data
 
@@ -56,6 +55,12 @@ def write_grid_report(data, step) -> dict:
             rows[name] = values
         extra.update(closed.summary)
     s_final = closed.s_final_m if closed is not None and closed.s_final_m else und.s_final_m
+    if closed is not None and kind == "mandel":
+        extra.update(refs.mandel_checks(rows, und, closed, s_final))
+    if closed is not None and kind == "barron":
+        err = np.abs(rows["settlement_m"] - rows["settlement_barron_m"]) / und.s_final_m
+        extra.update(settlement_barron_max_error=float(err.max()),
+                     settlement_barron_rms_error=float(np.sqrt(np.mean(err**2))))
     err = np.abs(rows["settlement_m"] - rows["settlement_terzaghi_m"]) / und.s_final_m
     has_terzaghi = bool(err.notna().all())
     field_rows = refs.field_table(scene, model, und, stages, closed)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from porewater.field import FieldModel, initial_walls
-from porewater.grid_stages import analytic
+from porewater.field import analytic
 from porewater.scene import SceneError, load_scene
 from postproc.grid_flow import Flow, conductance
 
