@@ -110,7 +110,8 @@ int FixOedometer::wall_index(const char *name) const
 int FixOedometer::modify_param(int narg, char **arg)
 {
   const char *key = arg[0];
-  bool servo = strcmp(key, "servo") == 0, rate = strcmp(key, "rate") == 0, cyclic = strcmp(key, "cyclic") == 0;
+  bool by_force = strcmp(key, "servo_force") == 0;
+  bool servo = strcmp(key, "servo") == 0 || by_force, rate = strcmp(key, "rate") == 0, cyclic = strcmp(key, "cyclic") == 0;
   bool volume = strcmp(key, "constant_volume") == 0;
   if (servo || rate || cyclic || volume || strcmp(key, "fixed") == 0) {
     int need = servo || rate || volume ? 3 : cyclic ? 5 : 2;
@@ -122,8 +123,8 @@ int FixOedometer::modify_param(int narg, char **arg)
     int w = wall_index(arg[1]);
     if (!all && w < 0) error->all(FLERR, "fix_modify {}: unknown wall {}", id, arg[1]);
     FaceMotion motion;
-    motion.mode = servo ? FaceMotion::SERVO : rate ? FaceMotion::RATE : cyclic ? FaceMotion::CYCLIC
-                : volume ? FaceMotion::CONSTANT_VOLUME : FaceMotion::FIXED;
+    motion.mode = by_force ? FaceMotion::SERVO_FORCE : servo ? FaceMotion::SERVO : rate ? FaceMotion::RATE
+                : cyclic ? FaceMotion::CYCLIC : volume ? FaceMotion::CONSTANT_VOLUME : FaceMotion::FIXED;
     if (servo || cyclic || volume) motion.stress = utils::numeric(FLERR, arg[2], false, lmp);
     if (rate) motion.speed = utils::numeric(FLERR, arg[2], false, lmp);
     if ((servo || volume) && !(motion.stress > 0.0)) error->all(FLERR, "fix_modify {}: {} stress must be > 0", id, key);
@@ -141,7 +142,10 @@ int FixOedometer::modify_param(int narg, char **arg)
     }
     if (rate && !std::isfinite(motion.speed)) error->all(FLERR, "fix_modify {}: rate SPEED must be finite", id);
     for (int k = 0; k < NWALL; k++)
-      if (all || k == w) face[k] = motion;
+      if (all || k == w) {
+        face[k] = motion;
+        if (by_force) face[k].force = motion.stress * area(k, position);    // the load STRESS_PA makes now
+      }
     return need;
   }
   if (strcmp(arg[0], "vmax") == 0) {
@@ -380,7 +384,8 @@ double FixOedometer::compute_vector(int n)
   return speed_max;    // SPEED
 }
 
-// The restart's state: a tag, then per wall its position, activation position and motion,
+// The restart's state: a tag, then per wall its position, activation position and motion (a
+// servo_force face's force in its stress's place),
 // then the activation flag, the cycles' clock and the kept volume. A restart written before
 // the motions (no tag: positions, activation positions, servo targets, servo flags,
 // activation) is read too.
@@ -396,7 +401,7 @@ void FixOedometer::write_restart(FILE *fp)
     s[0] = position[w];
     s[1] = position0[w];
     s[2] = face[w].mode;
-    s[3] = face[w].stress;
+    s[3] = face[w].mode == FaceMotion::SERVO_FORCE ? face[w].force : face[w].stress;
     s[4] = face[w].speed;
     s[5] = face[w].amplitude;
     s[6] = face[w].period;
@@ -430,6 +435,10 @@ void FixOedometer::restart(char *buf)
     position[w] = measured[w] = s[0];
     position0[w] = s[1];
     face[w] = FaceMotion{static_cast<int>(s[2]), s[3], s[4], s[5], s[6]};
+    if (face[w].mode == FaceMotion::SERVO_FORCE) {
+      face[w].force = s[3];
+      face[w].stress = 0.0;
+    }
   }
   activated = static_cast<int>(state[1 + PER_WALL * NWALL]);
   cycle_time = state[2 + PER_WALL * NWALL];

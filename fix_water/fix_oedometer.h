@@ -7,13 +7,17 @@
 
      fix ID group oedometer xlo X xhi X ylo Y yhi Y zlo Z zhi Z
          kn K [water rigid|series K_WALL] [gain A] [vmax V]
-     fix_modify ID servo WALL STRESS_PA | fixed WALL | rate WALL SPEED_M_S
+     fix_modify ID servo WALL STRESS_PA | servo_force WALL STRESS_PA | fixed WALL | rate WALL SPEED_M_S
                    | cyclic WALL MEAN_PA AMPLITUDE_PA PERIOD_S [TIME_S]
                    | constant_volume WALL STRESS_PA | vmax V | gain A
          (WALL = xlo xhi ylo yhi zlo zhi or all; constant_volume: the wall moves, with the others
           so set, to hold the box at the volume it has when the command is first given, their
           stresses kept equal to one another: each is STRESS_PA less a common offset, solved
           with the volume each step as a Lagrange multiplier)
+
+   servo_force holds the total force STRESS_PA makes on the wall's area when given (a rigid plate
+   under a constant load, whose area changes with the walls beside it); a restart keeps its
+   force.
 
    A face may also carry a load that is not a contact's (set_face_loads: the pore pressure
    of a fix water/pressure or water/undrained, which sets it every step before this fix's
@@ -109,7 +113,7 @@ class FixOedometer : public Fix {
   void servo_walls();
   void servo_coupled(double *out, double dt);
   void servo_constant_volume(double *out, double dt);
-  double target(int w) const { return face[w].target(cycle_time); }
+  double target(int w) const { return face[w].target(cycle_time, area(w, measured)); }
   double box_volume(const double *walls) const;
   double area(int, const double *) const;
   double total_force(int w) const { return force[w] + face_load[w]; }

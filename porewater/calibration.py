@@ -1,6 +1,6 @@
 """The sample before the protocol (docs/method.md s.3): seat it (the reference state of everything
 that follows) and calibrate its dry skeleton (m_v by Eq 39, C_s by Eq 22, B by Eq 23; for the
-field's darcy mode on a random sample, the consistent storage of its layers). Each phase ends in
+grid's field, E and nu with the protocol's faces and a 1D grid's storage). Each phase ends in
 verified equilibrium and a checkpoint; the arithmetic is in plain functions."""
 from __future__ import annotations
 
@@ -12,6 +12,7 @@ from postproc import geometry
 
 from . import packing
 from .contacts import chain_model
+from .grid_calibration import GRID_STORAGE_CELLS, elastic_moduli, grid_dry_storage, one_d_faces
 from .protocol import CALIBRATED, SEATED, Face, oedometer_faces
 from .records import Calibration, Seated
 
@@ -46,6 +47,16 @@ def seat(system) -> tuple[Seated, float]:
     return seated, packing_s
 
 
+def needs_grid_storage(scene) -> bool:
+    """A 1D grid's darcy mode: its reference takes each node layer's storage measured on the dry
+    sample (porewater.grid_calibration; the layers' reference takes diag(m_v,L V_L), docs/method.md s.8)."""
+    if not (scene.fluid.grid and scene.dissipation.mode == "darcy" and scene.load.schedule_pa is None):
+        return False
+    cells = scene.fluid.grid_cells
+    return (sum(n > 1 for n in cells) <= 1 and max(cells) <= GRID_STORAGE_CELLS and not scene.load.held_faces
+            and not scene.fluid.drain_xy_m)
+
+
 def calibrate(system, seated: Seated) -> Calibration:
     """Drained, dry: m_v by Eq 39 (lateral walls fixed), C_s isotropic (Eq 22), B (Eq 23)."""
     t0 = time.perf_counter()
@@ -58,18 +69,32 @@ def calibrate(system, seated: Seated) -> Calibration:
 
     system.restore(SEATED)
     system.record_reference()  # the layer boundaries measure each layer's strain from here
-    steps_1d, w1 = system.load("calibrate 1D", oedometer_faces(s, loaded))
+    axis = ("xlo", "xhi", "ylo", "yhi", "zlo", "zhi").index(s.load.face) // 2  # the loaded face's (z by default)
+    steps_1d, w1 = system.load("calibrate 1D", one_d_faces(s, loaded))
     e1 = geometry.void_ratio(geometry.box_volume(w1["position_m"]), grains)
-    d_sigma_v = 0.5 * ((w1["stress_pa"][4] - sig0[4]) + (w1["stress_pa"][5] - sig0[5]))
+    d_sigma_v = 0.5 * ((w1["stress_pa"][2 * axis] - sig0[2 * axis]) + (w1["stress_pa"][2 * axis + 1] - sig0[2 * axis + 1]))
     m_v = (e0 - e1) / ((1.0 + e0) * d_sigma_v)  # Eq 39
-    # each layer's own Eq 39 (lateral walls fixed: the volume strain is the thickness strain)
-    h0 = geometry.layer_thicknesses(seated.walls_m, s.dissipation.layers)
-    m_v_layers = (h0 + np.diff(system.layer_boundaries())) / h0 / d_sigma_v
+    if system.grid_field:  # no layers: the grid's storage below
+        m_v_layers = np.array([])
+    else:  # each layer's own Eq 39 (lateral walls fixed: the volume strain is the thickness strain)
+        h0 = geometry.layer_thicknesses(seated.walls_m, s.dissipation.layers)
+        m_v_layers = (h0 + np.diff(system.layer_boundaries())) / h0 / d_sigma_v
+    moduli, steps_elastic = ((float("nan"), float("nan")), 0)
+    if s.load.held_faces:
+        moduli, steps_elastic = elastic_moduli(system, seated, loaded)
 
     system.restore(SEATED)
     steps_iso, wi = system.load("calibrate isotropic", isotropic_faces(loaded))
     dv = v0 - geometry.box_volume(wi["position_m"])
     c_s = (dv / v0) / np.mean(wi["stress_pa"] - sig0)  # Eq 22
+
+    steps_storage, grid_storage = 0, []
+    if system.grid_field:
+        from .grid_stages import field_start
+
+        field_start(system)  # the seated state without the rattlers: the field's start
+        if needs_grid_storage(s):
+            grid_storage, steps_storage = grid_dry_storage(system, seated, s.load.stress_increment_pa)
 
     n0 = seated.porosity
     cw = s.fluid.water_compressibility_m2_n
@@ -79,8 +104,9 @@ def calibrate(system, seated: Seated) -> Calibration:
     chain = chain_model(s)
     return Calibration(m_v_m2_n=m_v, m_v_closed_form_m2_n=chain.drained_m_v() if chain else None, c_s_m2_n=c_s,
                        porosity=n0, b_value=b_eq23, b_value_1d=b_1d, b_target=float(target),
-                       dem_steps=steps_1d + steps_iso, wall_s=time.perf_counter() - t0,
-                       m_v_layers_m2_n=m_v_layers.tolist())
+                       dem_steps=steps_1d + steps_iso + steps_storage + steps_elastic, wall_s=time.perf_counter() - t0,
+                       m_v_layers_m2_n=m_v_layers.tolist(), youngs_modulus_pa=moduli[0],
+                       poisson_ratio=moduli[1], grid_storage_m3_pa=grid_storage)
 
 
 

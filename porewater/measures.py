@@ -91,6 +91,8 @@ class Measures:
             expression = ("c_water_stress[3]" if measure == "vertical"
                           else "(c_water_stress[1] + c_water_stress[2] + c_water_stress[3]) / 3.0")
             self.engine.fragment("dump", measure=measure, porosity=porosity, stress_expression=expression)
+        elif self.grid_field:  # the grid's p at each grain (fix water/field's per-atom vector)
+            self.engine.fragment("dump_field", expression="f_field")
         else:
             if np.ndim(layer_pressure_pa) == 0:  # one pressure everywhere (a sealed cell's), or none
                 expression = repr(float(layer_pressure_pa or 0.0))

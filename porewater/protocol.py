@@ -30,8 +30,10 @@ class Face:
     moving inward at a set speed (a strain-controlled load); servoed to a target that cycles,
     stress_pa + amplitude_pa sin(2 pi t / period_s) (a stress-controlled cyclic load); or
     servoed to stress_pa with the box's volume held by the faces so set (constant_volume: their
-    stresses miss it by one common offset, the equivalent pore pressure)."""
-    mode: Literal["fixed", "servo", "rate", "cyclic", "constant_volume"] = "fixed"
+    stresses miss it by one common offset, the equivalent pore pressure); or servoed to the total
+    force stress_pa makes on the face's area when the face is set (force: a rigid plate under a
+    constant load, whose area changes with the walls beside it)."""
+    mode: Literal["fixed", "servo", "rate", "cyclic", "constant_volume", "force"] = "fixed"
     stress_pa: float | None = None  # servo: the total normal stress held; cyclic: its mean (Pa)
     speed_m_s: float = 0.0  # rate: inward (compressing) speed
     amplitude_pa: float = 0.0  # cyclic
@@ -40,6 +42,8 @@ class Face:
 
     def command(self, wall: str) -> str:
         """fix oedometer's fix_modify for this face (docs/plugin.md)."""
+        if self.mode == "force":
+            return f"servo_force {wall} {self.stress_pa}"
         if self.mode == "servo":
             return f"servo {wall} {self.stress_pa}"
         if self.mode == "rate":
@@ -138,11 +142,21 @@ class TriaxialStep:
 
 
 def oedometer_faces(scene: Scene, sigma_pa: float) -> tuple[Face, ...]:
-    """The oedometer's faces: lateral walls and base fixed, the top servoed to sigma_pa; the z
-    faces drained as fluid.drainage says, the lateral ones sealed."""
-    drainage = scene.fluid.drainage
-    top, bottom = drainage in ("top", "both"), drainage in ("bottom", "both")
-    return (Face(), Face(), Face(), Face(), Face(drained=bottom), Face(mode="servo", stress_pa=sigma_pa, drained=top))
+    """The oedometer's faces: the loaded face (load.face, the top by default) servoed to sigma_pa
+    (or, load.face_control = "force", to the force it makes on its area), load.held_faces at the
+    seating stress, the others fixed; drained as fluid.drained_faces (fluid.drainage) says, the
+    others sealed."""
+    load, drained = scene.load, scene.fluid.drained()
+    faces = []
+    for wall in WALLS:
+        if wall == load.face:
+            mode = "force" if load.face_control == "force" else "servo"
+            faces.append(Face(mode=mode, stress_pa=sigma_pa, drained=wall in drained))
+        elif wall in load.held_faces:
+            faces.append(Face(mode="servo", stress_pa=load.seating_stress_pa, drained=wall in drained))
+        else:
+            faces.append(Face(drained=wall in drained))
+    return tuple(faces)
 
 
 def protocol(scene: Scene) -> list:

@@ -57,6 +57,12 @@ class Calibration(Record):
     m_v_layers_m2_n: list[float] = field(default_factory=list)  # each layer's Eq 39, layer 1 on top
     # darcy with the field on a random sample: S_ij = -dV_i / dp_j measured dry (m3/Pa), the
     # finite-volume reference's consistent storage (docs/method.md s.8)
+    # the grid's field (docs/method.md s.12): the dry skeleton's Young's modulus and Poisson's ratio
+    # with the protocol's boundaries (plane strain, held faces: Mandel), and a 1D grid's storage
+    # S_ij = -dV_i / dp_j measured dry (m3/Pa, the reference's)
+    youngs_modulus_pa: float = float("nan")
+    poisson_ratio: float = float("nan")
+    grid_storage_m3_pa: list[list[float]] = field(default_factory=list)
 
 
 @dataclass(kw_only=True)
@@ -90,6 +96,9 @@ class Undrained(Record):
     response: dict = field(default_factory=dict)  # schedule: balance.Model measured here
     rattlers: int = 0  # grains left out of the bands at activation (the field)
     response_steps: int = 0  # DEM steps of the finite differences (in dem_steps too)
+    nodal_pressure_pa: list[float] = field(default_factory=list)  # the grid's field (s.12)
+    grid_box_m: list[float] = field(default_factory=list)  # the grid's bounds at this state
+    p_center_pa: float = float("nan")  # the field at the box's centre
 
 
 @dataclass(kw_only=True)
@@ -137,6 +146,9 @@ class Stage(Record):
     layers: list[Layer] = field(default_factory=list)
     jacobian: list[list[float]] = field(default_factory=list)  # terzaghi, springs: the layer solver's
     model: dict = field(default_factory=dict)  # darcy: the balance's response model
+    nodal_pressure_pa: list[float] = field(default_factory=list)  # the grid's field (s.12)
+    grid_box_m: list[float] = field(default_factory=list)  # the grid's bounds at the stage's end
+    p_center_pa: float = float("nan")  # the field at the box's centre
 
     @classmethod
     def from_dict(cls, data: dict) -> "Stage":
@@ -147,7 +159,7 @@ class Stage(Record):
     def row(self) -> dict:
         """stages.csv's row: everything but the layers and the solver's Jacobian."""
         d = asdict(self)
-        for name in ("layers", "jacobian", "model"):
+        for name in ("layers", "jacobian", "model", "nodal_pressure_pa", "grid_box_m"):
             d.pop(name)
         return d
 

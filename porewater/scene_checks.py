@@ -20,11 +20,15 @@ def scene_needs(scene: "Scene") -> None:
         if getattr(getattr(scene, section), field) is None:
             raise ValueError(f"{name}: missing value (required without [shear])")
     rows = scene.packing.rows
-    if scene.dissipation.layers > rows:
+    if scene.fluid.grid:
+        from .field_checks import check_grid
+
+        check_grid(scene)
+    elif scene.dissipation.layers > rows:
         raise ValueError(f"dissipation.layers = {scene.dissipation.layers} exceeds the {rows} particle rows")
     k = scene.fluid.permeability_m_s
     d = scene.dissipation
-    if isinstance(k, list):
+    if isinstance(k, list) and not scene.fluid.grid:
         if len(k) != d.layers:
             raise ValueError(f"fluid.permeability_m_s has {len(k)} values for dissipation.layers = {d.layers}: "
                              "give one value, or one per layer")

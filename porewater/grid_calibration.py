@@ -1,0 +1,71 @@
+"""The calibration's additions for the grid's field and its protocols (docs/method.md s.12), from
+the seated state: the 1D faces along the loaded axis, the dry skeleton's E and nu with the
+protocol's own faces (plane strain, held faces: Mandel), and a 1D grid's dry storage over the
+solver's unknowns (the same-discretisation reference's). Each ends in verified equilibrium."""
+from __future__ import annotations
+
+import numpy as np
+
+from .protocol import SEATED, Face, oedometer_faces
+from .records import Seated
+
+GRID_STORAGE_CELLS = 20  # the 1D grids whose dry storage per node layer the reference takes
+
+
+def one_d_faces(scene, sigma_pa: float) -> tuple[Face, ...]:
+    """The 1D calibration's faces: the loaded face servoed to sigma_pa, every other fixed (the held
+    faces too: m_v is the constrained compressibility, Eq 39)."""
+    return tuple(Face(mode="servo", stress_pa=sigma_pa) if w == scene.load.face else Face()
+                 for w in ("xlo", "xhi", "ylo", "yhi", "zlo", "zhi"))
+
+
+def plane_strain_moduli(strain_load: float, strain_held: float, d_sigma_pa: float) -> tuple[float, float]:
+    """E and nu of an isotropic linear skeleton from a plane-strain test (the third axis fixed) with
+    the held axis at constant stress: eps_load = (1 - nu^2) d_sigma / E, eps_held = -nu (1 + nu)
+    d_sigma / E, so nu = r / (1 + r) with r = -eps_held / eps_load (compression positive)."""
+    r = -strain_held / strain_load
+    nu = r / (1 + r)
+    return (1 - nu**2) * d_sigma_pa / strain_load, nu
+
+
+def elastic_moduli(system, seated: Seated, loaded_pa: float) -> tuple[tuple[float, float], int]:
+    """The dry skeleton's E and nu with the protocol's boundaries: the loaded face to loaded_pa, the
+    held faces at the seating stress, the rest fixed (Mandel's plane strain, docs/method.md s.12)."""
+    s = system.scene
+    axes = ("xlo", "xhi", "ylo", "yhi", "zlo", "zhi")
+    axis, held = axes.index(s.load.face) // 2, axes.index(s.load.held_faces[0]) // 2
+    system.restore(SEATED)
+    steps, w = system.load("calibrate elastic (the protocol's faces)", oedometer_faces(s, loaded_pa))
+    w0, w1 = np.asarray(seated.walls_m), np.asarray(w["position_m"])
+    strain = lambda a: ((w0[2 * a + 1] - w0[2 * a]) - (w1[2 * a + 1] - w1[2 * a])) / (w0[2 * a + 1] - w0[2 * a])  # noqa: E731
+    d_sigma = 0.5 * (w["stress_pa"][2 * axis] + w["stress_pa"][2 * axis + 1]
+                     - seated.stress_pa[2 * axis] - seated.stress_pa[2 * axis + 1])
+    return plane_strain_moduli(strain(axis), strain(held), d_sigma), steps
+
+
+def grid_dry_storage(system, seated: Seated, d_sigma_pa: float) -> tuple[list[list[float]], int]:
+    """A 1D grid's storage measured on the dry sample over the solver's unknowns (a node layer across
+    the tied axes, porewater.field.FieldModel.tie), S = D M D with D = diag(m_v,j)^(1/2) (m3/Pa):
+    each unknown's own m_v from one 1D loading, the loaded face to the seating stress plus d_sigma
+    with every nodal pressure taken from d_sigma to 0 (the skeleton loaded as consolidation loads
+    it, from the state where the field carries d_sigma), m_v,j = -dV_j / (d_sigma V_j); M the
+    unknowns' mass matrix. Loading one layer at a time instead is not superposable on a frictional
+    skeleton (measured on predictive_1000: the columns' sum 0.78 of the whole loading's)."""
+    from .grid_stages import FIELD_START
+
+    s = system.scene
+    model = system.field_model
+    walls = np.asarray(seated.walls_m)
+    grid = model.grid(walls)
+    tie = model.tie(grid).tocsc()
+    system.restore(FIELD_START)
+    system.set_faces(one_d_faces(s, s.load.seating_stress_pa + d_sigma_pa))
+    system.set_nodal_pressures(np.full(grid.n_nodes, d_sigma_pa))
+    steps = system.equilibrate("calibrate grid storage: the skeleton under the field")
+    system.reset_volume_changes()
+    system.set_nodal_pressures(np.zeros(grid.n_nodes))
+    steps += system.equilibrate("calibrate grid storage: the field drained")
+    mass = (tie.T @ model.mass(grid, walls) @ tie).toarray()
+    m_v = -(tie.T @ system.volume_changes()) / (d_sigma_pa * mass.sum(axis=1))
+    d = np.sqrt(np.clip(m_v, 0.0, None))
+    return (d[:, None] * mass * d[None, :]).tolist(), steps
