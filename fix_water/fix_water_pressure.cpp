@@ -56,7 +56,7 @@ FixWaterPressure::~FixWaterPressure()
 
 int FixWaterPressure::setmask()
 {
-  return POST_FORCE;
+  return POST_FORCE | POST_RUN;
 }
 
 void FixWaterPressure::init()
@@ -136,24 +136,46 @@ void FixWaterPressure::setup(int vflag)
   water.find(lmp, "fix water/pressure");    // x0 moves when the per-atom arrays grow
   set_bands();
   post_force(vflag);
+  if (!acts()) measure_interfaces(false);
+}
+
+// A zero field pushes no grain and loads no wall: the interfaces then need measuring only at the
+// end of a run (post_run), which spares each step a pass over the grains (the paper's springs,
+// whose field stays zero, and every dry phase). A uniform nonzero field keeps the pass: its
+// lateral loads, summed layer by layer, would round differently without it.
+bool FixWaterPressure::acts() const
+{
+  for (double p : pressure)
+    if (p != 0.0) return true;
+  return false;
 }
 
 void FixWaterPressure::post_force(int /*vflag*/)
 {
   const double *w = walls->wall_positions();
-  int ninterface = nlayer - 1;
   boundary[0] = w[5];
   boundary[nlayer] = w[4];
   if (!banded) {    // before activation: no bands and (init) no pressure
-    for (int k = 0; k < ninterface; k++) boundary[k + 1] = w[5] - (k + 1) * (w[5] - w[4]) / nlayer;
-    push_face_loads();
-    return;
+    for (int k = 1; k < nlayer; k++) boundary[k] = w[5] - k * (w[5] - w[4]) / nlayer;
+  } else if (acts()) {
+    measure_interfaces(true);
   }
-  if (ninterface == 0) {
-    push_face_loads();
-    return;
-  }
+  push_face_loads();
+}
 
+void FixWaterPressure::post_run()
+{
+  if (banded && !acts()) measure_interfaces(false);
+}
+
+// Each interface's position, its activation plane plus its band's volume-weighted mean z - z0,
+// and (push) each band grain's share of its jump's force A (p_{I+1} - p_I) in +z. The end
+// boundaries are the walls' as post_force last saw them, before the walls' own move.
+void FixWaterPressure::measure_interfaces(bool push)
+{
+  const double *w = walls->wall_positions();
+  int ninterface = nlayer - 1;
+  if (!banded || ninterface == 0) return;
   water.find(lmp, "fix water/pressure");    // as in setup
   double **x = atom->x, **f = atom->f;
   double area = (w[1] - w[0]) * (w[3] - w[2]);
@@ -164,13 +186,11 @@ void FixWaterPressure::post_force(int /*vflag*/)
     for (int k = 0; k < ninterface; k++) {
       if (!in_band(i, k)) continue;
       local_sum[k] += v * (x[i][2] - water.x0[i][2]);
-      // the grain's volume share of the jump's force A (p_{I+1} - p_I), +z
-      f[i][2] += area * (pressure[k + 1] - pressure[k]) * v / band_volume[k];
+      if (push) f[i][2] += area * (pressure[k + 1] - pressure[k]) * v / band_volume[k];
     }
   }
   MPI_Allreduce(local_sum.data(), band_shift.data(), ninterface, MPI_DOUBLE, MPI_SUM, world);
   for (int k = 0; k < ninterface; k++) boundary[k + 1] = plane[k] + band_shift[k] / band_volume[k];
-  push_face_loads();
 }
 
 // The walls' loads for their coming post_force, at the positions they will take their forces at.

@@ -21,7 +21,9 @@
    init): the walls then take the loads of the current step, and the body forces are in f
    before the equilibrium check reads it.
 
-   Global vector (3N entries, from the last force evaluation):
+   Global vector (3N entries, from the last force evaluation; while every pressure is zero the
+   interfaces are measured at the setup and the end of each run only, the field then pushing on
+   no grain and loading no wall):
      1 .. N+1     layer boundaries (m), top wall first: zhi, interfaces 1 .. N-1, zlo
      N+2 .. 2N    number of grains in each interface band (1 .. N-1)
      2N+1 .. 3N   layer pressures p_1 .. p_N (Pa)
@@ -50,6 +52,7 @@ class FixWaterPressure : public Fix {
   void init() override;
   void setup(int) override;
   void post_force(int) override;
+  void post_run() override;
   int modify_param(int, char **) override;
   double compute_vector(int) override;
   void write_restart(FILE *) override;
@@ -76,6 +79,8 @@ class FixWaterPressure : public Fix {
   WaterProperty water;
 
   void set_bands();
+  bool acts() const;
+  void measure_interfaces(bool push);
   bool in_band(int i, int interface) const;
   void refuse_before_activation(const std::vector<double> &p, int activated) const;
   void push_face_loads();

@@ -1,6 +1,7 @@
 """Run under mpirun by test_water_pressure.py: the pore-pressure field on a small irregular
 packing (polydisperse, displaced since activation, walls moved by the servo). Writes the
-forces with and without the layer pressures, the walls' vector and the field's vector."""
+forces with and without the layer pressures, the walls' vector and the field's vector, and the
+field's vector after a run with every pressure zero."""
 import json
 import sys
 from pathlib import Path
@@ -49,9 +50,13 @@ with_field = {"f": e.gather("f", 3).tolist(), "x": e.gather("x", 3).tolist(), "w
 nlocal = e.lmp.extract_global("nlocal")
 e.command("fix_modify pressure pressure " + " ".join(["0.0"] * LAYERS), "run 0")
 without = {"f": e.gather("f", 3).tolist(), "walls": wall_vector(), "field": field_vector()}
+# a zero field measures its interfaces at the end of a run only: move the grains under it
+e.command("run 20")
+dry = {"x": e.gather("x", 3).tolist(), "walls": wall_vector(), "field": field_vector()}
 if e.rank == 0:
     Path(out).write_text(json.dumps({
         "ranks": e.nprocs, "nlocal_rank0": nlocal, "x0": x0.tolist(), "radius": radii.tolist(),
-        "walls0": walls0, "pressures": PRESSURES, "with": with_field, "without": without}))
+        "walls0": walls0, "pressures": PRESSURES, "with": with_field, "without": without,
+        "dry": dry}))
 e.close()
 finalize_mpi()

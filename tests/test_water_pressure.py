@@ -102,6 +102,21 @@ def test_band_forces_and_wall_loads_match_numpy(runs, key):
     np.testing.assert_array_equal(vector[2 * n:], p)
 
 
+@pytest.mark.parametrize("key", [(1, "on"), (2, "on")])
+def test_a_zero_field_measures_its_interfaces_at_the_end_of_a_run(runs, key):
+    """With every pressure zero the per-step pass over the grains is skipped and the interfaces
+    are measured at the run's end: they are where the grains ended, as numpy finds them."""
+    run = runs[key]
+    dry = run["dry"]
+    walls = block(dry["walls"], "POSITION")
+    *_, boundaries, _ = pressure_field(np.array(dry["x"]), np.array(run["x0"]), np.array(run["radius"]), walls,
+                                       run["walls0"], [0.0] * len(run["pressures"]))
+    n = len(run["pressures"])
+    moved = np.abs(np.array(dry["field"])[1:n] - np.array(run["without"]["field"])[1:n]).max()
+    assert moved > 1e-9  # the run moved the interfaces
+    np.testing.assert_allclose(np.array(dry["field"])[1:n], boundaries[1:n], rtol=0, atol=1e-15)
+
+
 def test_the_field_is_internal(runs):
     """Top wall + bottom wall + band forces balance: the field pushes on nothing outside."""
     for run in runs.values():
