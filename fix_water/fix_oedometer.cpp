@@ -3,6 +3,7 @@
 #include "atom.h"
 #include "comm.h"
 #include "error.h"
+#include "modify.h"
 #include "update.h"
 
 #include <cmath>
@@ -99,6 +100,22 @@ void FixOedometer::set_face_loads(const double *loads)
   for (int w = 0; w < NWALL; w++) face_load[w] = loads[w];
 }
 
+
+FixOedometer *FixOedometer::loaded_by(LAMMPS *lmp, const Fix *loader, const char *id_walls)
+{
+  auto walls = dynamic_cast<FixOedometer *>(lmp->modify->get_fix_by_id(id_walls));
+  if (!walls) lmp->error->all(FLERR, "fix {}: walls {} is not a fix oedometer", loader->style, id_walls);
+  const auto &fixes = lmp->modify->get_fix_list();
+  int mine = -1, theirs = -1;
+  for (int k = 0; k < static_cast<int>(fixes.size()); k++) {
+    if (fixes[k] == loader) mine = k;
+    if (fixes[k] == walls) theirs = k;
+  }
+  if (theirs < mine)
+    lmp->error->all(FLERR, "fix {} {}: define it before fix oedometer {} (the walls take this fix's loads of the "
+                    "current step)", loader->style, loader->id, id_walls);
+  return walls;
+}
 
 int FixOedometer::wall_index(const char *name) const
 {

@@ -89,6 +89,11 @@ class FixOedometer : public Fix {
   // positions of the last force evaluation.
   void add_water_stress(int i, double *stress) const;
 
+  // The fix oedometer id_walls whose face loads the fix `loader` sets: an error unless it is
+  // one and is defined after `loader` (post_force runs in definition order: the walls then
+  // take the loads of the current step).
+  static FixOedometer *loaded_by(LAMMPS *lmp, const Fix *loader, const char *id_walls);
+
  private:
   double position[NWALL], position0[NWALL];
   double measured[NWALL];    // wall positions the last forces were computed at

@@ -119,21 +119,11 @@ int FixWaterField::setmask()
 void FixWaterField::init()
 {
   if (!atom->radius_flag) error->all(FLERR, "fix water/field needs atom_style sphere");
-  walls = dynamic_cast<FixOedometer *>(modify->get_fix_by_id(id_walls));
-  if (!walls) error->all(FLERR, "fix water/field: walls {} is not a fix oedometer", id_walls);
+  walls = FixOedometer::loaded_by(lmp, this, id_walls);
   // one pore model loads the walls: a second one would overwrite this one's face loads
   for (auto fix : modify->get_fix_list())
     if (fix != this && (strcmp(fix->style, "water/field") == 0 || strcmp(fix->style, "water/pressure") == 0))
       error->all(FLERR, "fix water/field {}: fix {} ({}) is another pore-pressure model", id, fix->id, fix->style);
-  const auto &fixes = modify->get_fix_list();
-  int mine = -1, theirs = -1;
-  for (int k = 0; k < static_cast<int>(fixes.size()); k++) {
-    if (fixes[k] == this) mine = k;
-    if (fixes[k] == walls) theirs = k;
-  }
-  if (theirs < mine)
-    error->all(FLERR, "fix water/field {}: define it before fix oedometer {} (the walls take this fix's "
-               "loads of the current step)", id, id_walls);
 }
 
 // the grid between the walls: each face moved inward by its inset, and along a centred axis by

@@ -63,25 +63,12 @@ void FixWaterPressure::init()
 {
   if (!atom->radius_flag) error->all(FLERR, "fix water/pressure needs atom_style sphere");
   water.find(lmp, "fix water/pressure");
-  walls = dynamic_cast<FixOedometer *>(modify->get_fix_by_id(id_walls));
-  if (!walls) error->all(FLERR, "fix water/pressure: walls {} is not a fix oedometer", id_walls);
+  walls = FixOedometer::loaded_by(lmp, this, id_walls);
   for (auto fix : modify->get_fix_by_style("^water/pressure$")) {
     auto other = dynamic_cast<FixWaterPressure *>(fix);
     if (other && other != this && strcmp(other->id_walls, id_walls) == 0)
       error->all(FLERR, "fix water/pressure {}: fix {} loads walls {} already", id, other->id, id_walls);
   }
-
-  // post_force runs in definition order: the walls come after this fix, so that they add the
-  // face loads of the current step (push_face_loads)
-  const auto &fixes = modify->get_fix_list();
-  int mine = -1, theirs = -1;
-  for (int k = 0; k < static_cast<int>(fixes.size()); k++) {
-    if (fixes[k] == this) mine = k;
-    if (fixes[k] == walls) theirs = k;
-  }
-  if (theirs < mine)
-    error->all(FLERR, "fix water/pressure {}: define it before fix oedometer {} (the walls take this "
-               "fix's loads of the current step)", id, id_walls);
   refuse_before_activation(pressure, walls->is_activated());
 }
 

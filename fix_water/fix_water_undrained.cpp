@@ -52,17 +52,7 @@ int FixWaterUndrained::setmask()
 void FixWaterUndrained::init()
 {
   if (!atom->radius_flag) error->all(FLERR, "fix water/undrained needs atom_style sphere");
-  walls = dynamic_cast<FixOedometer *>(modify->get_fix_by_id(id_walls));
-  if (!walls) error->all(FLERR, "fix water/undrained: walls {} is not a fix oedometer", id_walls);
-  const auto &fixes = modify->get_fix_list();
-  int mine = -1, theirs = -1;
-  for (int k = 0; k < static_cast<int>(fixes.size()); k++) {
-    if (fixes[k] == this) mine = k;
-    if (fixes[k] == walls) theirs = k;
-  }
-  if (theirs < mine)
-    error->all(FLERR, "fix water/undrained {}: define it before fix oedometer {} (the walls read its face loads)",
-               id, id_walls);
+  walls = FixOedometer::loaded_by(lmp, this, id_walls);
 }
 
 double FixWaterUndrained::box_volume() const
