@@ -192,4 +192,4 @@ def test_the_triaxial_scenes_are_one_material():
     scenes = [load_scene(n) for n in names]
     assert all(s.contact == scenes[0].contact for s in scenes)
     assert all(s.packing.n_particles >= 3000 and s.shear.confining_pa == 1e5 for s in scenes)
-    assert {s.packing.porosity_target for s in scenes} == {0.41, 0.50}
+    assert {s.packing.porosity_target for s in scenes} == {0.41, 0.46, 0.50}
