@@ -109,13 +109,20 @@ def grid_undrained(system, step: Step, seated, calibration: Calibration) -> Undr
     u_mean = float(volumes @ sol.p_pa / volumes.sum())
     increment = float(0.5 * ((w["stress_pa"] - np.asarray(seated.stress_pa))[2 * axis:2 * axis + 2]).sum())
     size = length(w["position_m"], axis)
+    # the uniform pressure is every node's undrained state: the first stage starts balanced node by
+    # node, the bulk's residual spread over the nodes by their volumes. Carried node by node, the
+    # residuals (the DEM's scatter the one unknown leaves: on mini_mandel +44 % to -25 % of a node's
+    # compression) were driven out by the first stage's balance in one time step, the seepage forces
+    # the uniform state is chosen to exclude (`mandel`: the centre 23 % above the undrained pressure
+    # at T = 0.006, where Mandel's rise is 4 %)
+    carried = float(sol.residual_m3.sum()) * volumes / volumes.sum()
     record = Undrained(step=step.index, k_w_undrained_n_m=0.0, u_initial_pa=u_mean, u_measured_pa=u_mean,
                        increment_pa=increment, height_m=size, walls_m=list(w["position_m"]), layer_u_pa=[],
                        porosity=system.porosity(w["position_m"]), iterations=sol.trials, dem_steps=trial.steps,
                        wall_s=time.perf_counter() - t0, c_v_m2_s=s.consolidation_coefficient(m_v),
                        s_final_m=terzaghi.final_settlement(m_v, u_mean, size),
-                       model={"carried_m3": sol.residual_m3.tolist(), "stop": sol.stop, "history": sol.history,
-                              "secants": len(secants.u)},
+                       model={"carried_m3": carried.tolist(), "node_residual_m3": sol.residual_m3.tolist(), "stop": sol.stop,
+                              "history": sol.history, "secants": len(secants.u)},
                        sigma_from_pa=step.sigma_from_pa, sigma_to_pa=step.sigma_to_pa, times_s=list(step.times_s),
                        balance_porosity=n, balance_m_v_m2_n=m_v, nodal_pressure_pa=sol.p_pa.tolist(),
                        rattlers=len(system.unbanded_ids),

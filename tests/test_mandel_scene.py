@@ -1,0 +1,43 @@
+"""mini_mandel end to end (docs/method.md s.12): the undrained loading's one uniform pressure is the
+state the consolidation starts from, so the centre pressure rises from it as Mandel's solution
+says, not by the release of the node-by-node residuals the uniform pressure leaves (which drove
+the centre 24 % above the undrained pressure in the first stage, at T = 0.007, where Mandel's rise
+is 4 %). Checked against the closed form with the run's own undrained pressure, so that the
+skeleton's anisotropy (the isotropic p0 from E and nu, docs/validation_grid.md) does not enter."""
+import json
+import subprocess
+import sys
+
+import pandas as pd
+import pytest
+
+from porewater.scene import DECKS
+from postproc import mandel
+
+pytestmark = pytest.mark.slow  # an end-to-end run (400 spheres, seconds)
+ROOT = DECKS.parent
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory, packing_cache_dir):
+    out = tmp_path_factory.mktemp("mini_mandel")
+    r = subprocess.run([sys.executable, str(ROOT / "run.py"), "mini_mandel", "--out", str(out), "--set",
+                        "output.dump=false"], capture_output=True, text=True, timeout=900,
+                       env={**__import__("os").environ, "POREWATER_CACHE": str(packing_cache_dir)})
+    assert r.returncode == 0, r.stderr
+    return {"summary": json.loads((out / "summary.json").read_text()), "stages": pd.read_csv(out / "stages.csv")}
+
+
+def test_the_first_stage_starts_from_the_uniform_undrained_pressure(run):
+    s, stages = run["summary"], run["stages"]
+    m = s["mandel"]
+    first = stages.iloc[0]
+    rise = first["p_center_pa"] / s["mandel_p0_dem_pa"]
+    expected = mandel.centre_pressure_ratio(first["time_factor_mandel"], m["nu"], m["nu_u"])
+    assert abs(rise - expected) <= 0.1, (rise, expected)
+
+
+def test_the_centre_rises_above_the_undrained_pressure_as_mandel_says(run):
+    s = run["summary"]
+    assert s["mandel_peak_over_undrained"] > 1.0
+    assert abs(s["mandel_peak_over_undrained"] - s["mandel"]["peak_ratio"]) <= 0.1, s["mandel_peak_over_undrained"]
