@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """The 1D lattice on the grid against the numpy same-discretisation reference of
 tests/test_grid_lattice.py, as figures (the test only asserts 0.5 % of s_f): runs mini_predictive
-for each of its cases into $TMPDIR/grid_lattice_figures (docs/validation_grid.md)."""
+for each of its cases into $TMPDIR/grid_lattice_figures (docs/validation.md, the grid)."""
 import json, subprocess, sys
 from pathlib import Path
 import numpy as np, pandas as pd

@@ -1,6 +1,6 @@
 #!/usr/bin/env python
 """Mandel's undrained p0 predicted from dry measurements on a finished run's own seated sample, with
-its own faces (docs/validation_grid.md). Independent prediction of the undrained p0 from dry measurements on the same seated sample with
+its own faces (docs/validation.md, the grid). Independent prediction of the undrained p0 from dry measurements on the same seated sample with
 the same faces: A = the plate increment, p = 0; B = a uniform pore pressure P, the faces at seating;
 C = the plate increment with the run's uniform p0 (should close the undrained balance).
 Linear superposition: p0 = a d_sigma / (c + n C_w V), a = -dV_A / d_sigma, c = dV_B / P; an isotropic

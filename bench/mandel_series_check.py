@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """postproc/mandel.py against an independent numpy evaluation of Mandel's series (bisection on
 tan a = k a per branch, no scipy): roots, p(0,T)/p0 at a few T, the Mandel-Cryer peak against nu,
-the strain series' T = 0 limit (docs/validation_grid.md). No LAMMPS."""
+the strain series' T = 0 limit (docs/validation.md, the grid). No LAMMPS."""
 import sys
 from functools import lru_cache
 

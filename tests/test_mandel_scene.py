@@ -3,7 +3,7 @@ state the consolidation starts from, so the centre pressure rises from it as Man
 says, not by the release of the node-by-node residuals the uniform pressure leaves (which drove
 the centre 24 % above the undrained pressure in the first stage, at T = 0.007, where Mandel's rise
 is 4 %). Checked against the closed form with the run's own undrained pressure, so that the
-skeleton's anisotropy (the isotropic p0 from E and nu, docs/validation_grid.md) does not enter."""
+skeleton's anisotropy (the isotropic p0 from E and nu, docs/validation.md, the grid) does not enter."""
 import json
 import subprocess
 import sys
