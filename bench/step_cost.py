@@ -4,8 +4,8 @@ lattice (r = 1.5 mm, Table 1) between the oedometer walls, in one process, with 
 contacts only (bare), with granular + water under hybrid/overlay (overlay) and with the
 two in one contact loop, pair gran/hooke/history/water (fused); water active, K_w = 264
 K_ball; and the fused pair with the grid's pore-pressure field (fix water/field, docs/plugin.md:
-the scenes' defaults, cells' centres on 5 x 5 x 5 cells, the gradient averaged over each grain, local
-weights, nodal pressures varying in x, y and z, the nodes' volume changes accumulated); the four
+cells' centres on 5 x 5 x 5 cells, the gradient averaged over each grain (the scenes' default), local
+weights (the scenes' default is uniform: 2 % cheaper, docs/validation.md), nodal pressures varying in x, y and z, the nodes' volume changes accumulated); the four
 interleaved in one run, same steps, best of the repeats.
 Last lines: water_overhead_ratio=X (overlay / bare, target X <= 1.2),
 fused_overhead_ratio=X (fused / bare, target X <= 1.10) and
