@@ -112,6 +112,27 @@ struct FieldAxis {
     }
   }
 
+  // degree 1: B_j(u) = max(0, 1 - |n u - j|), u clipped (the constant extension)
+  double hat(int j, double u) const
+  {
+    double t = std::min(1.0, std::max(0.0, u)) * cells;
+    return std::max(0.0, 1.0 - std::fabs(t - j));
+  }
+
+  // degree 1: I_j(u) = int_0^u B_j, the constant extension included (B_0 = 1 below 0, B_n above 1):
+  // G(n u - j) / n, G the standard hat's integral from -infinity, less G(0) = 1/2 for the half
+  // hat at 0
+  double hat_integral(int j, double u) const
+  {
+    if (j == 0 && u < 0.0) return u;
+    double x = std::min(1.0, std::max(0.0, u)) * cells - j;
+    double g = x <= -1.0 ? 0.0 : x <= 0.0 ? 0.5 * (x + 1.0) * (x + 1.0) : x <= 1.0 ? 1.0 - 0.5 * (1.0 - x) * (1.0 - x) : 1.0;
+    if (j == 0) g -= 0.5;
+    double integral = g / cells;
+    if (j == cells && u > 1.0) integral += u - 1.0;
+    return integral;
+  }
+
   // means of B_j and dB_j/du over [u - h, u + h]: the first function and count; count = -1 when
   // the interval touches more than MAXFUN functions (an extent of several cells)
   int averaged(double u, double h, double *value, double *slope, int &count) const
@@ -122,6 +143,14 @@ struct FieldAxis {
     count = last - first + 1;
     if (count > MAXFUN) {
       count = -1;
+      return first;
+    }
+    if (p == 1) {    // the hats in closed form: the recursion's values, several times cheaper
+      for (int k = 0; k < count; k++) {
+        int j = first + k;
+        value[k] = (hat_integral(j, u + h) - hat_integral(j, u - h)) / (2.0 * h);
+        slope[k] = (hat(j, u + h) - hat(j, u - h)) / (2.0 * h);
+      }
       return first;
     }
     double ia[MAXFUN], ib[MAXFUN], va[MAXFUN], vb[MAXFUN];
