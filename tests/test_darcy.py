@@ -11,6 +11,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from interrupt import kill_after
 from porewater.scene import DECKS, load_scene
 from reference import lattice_settlement
 from remake import assert_report_remade
@@ -82,20 +83,11 @@ def test_the_report_is_remade_offline(field, tmp_path):
 def test_a_run_killed_during_a_stage_resumes_to_the_uninterrupted_one(field, tmp_path):
     """SIGKILL once stage 2 is recorded, stage 3 under way, then --resume: the stage restarts
     from stage 2's checkpoint and the run ends where the uninterrupted one did (1e-6 of s_f)."""
-    import signal
-    import time
-
     if field["scene"].fluid.drainage != "top" or field["scene"].fluid.permeability_m_s != 1e-10:
         pytest.skip("one case is enough")
     out = tmp_path / "killed"
     cmd = [sys.executable, str(ROOT / "run.py"), "mini_predictive", "--out", str(out)]
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.time() + 300
-    while not (out / "state" / "step_01.stage_002.json").exists():
-        assert proc.poll() is None and time.time() < deadline
-        time.sleep(0.02)
-    proc.send_signal(signal.SIGKILL)  # stage 2 recorded: stage 3 under way
-    proc.wait()
+    kill_after(cmd, out / "state" / "step_01.stage_002.json")  # stage 2 recorded: stage 3 under way
     assert not (out / "state" / "step_01.stage_003.json").exists(), "killed too late: stage 3 had ended"
     r = subprocess.run(cmd + ["--resume"], capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr

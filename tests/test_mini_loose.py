@@ -8,6 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from interrupt import kill_after
 from porewater.scene import DECKS, load_scene
 from remake import assert_report_remade
 from test_chain import matrix_chain
@@ -227,18 +228,9 @@ def test_no_overwrite_without_force(run):
 def test_killed_run_resumes_to_the_same_result(run, tmp_path):
     """SIGKILL mid-run, then --resume: every stage starts from the previous stage's restart in
     both runs, so the resumed run repeats the uninterrupted one exactly."""
-    import signal
-    import time
-
     out = tmp_path / "killed"
-    proc = subprocess.Popen([sys.executable, str(ROOT / "run.py"), "mini_loose", "--out", str(out)],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.time() + 300
-    while not (out / "state" / "step_01.stage_002.json").exists():
-        assert proc.poll() is None and time.time() < deadline
-        time.sleep(0.05)
-    proc.send_signal(signal.SIGKILL)
-    proc.wait()
+    kill_after([sys.executable, str(ROOT / "run.py"), "mini_loose", "--out", str(out)],
+               out / "state" / "step_01.stage_002.json", poll_s=0.05)
     assert not (out / "summary.json").exists()
     r = subprocess.run([sys.executable, str(ROOT / "run.py"), "mini_loose", "--out", str(out)],
                        capture_output=True, text=True, timeout=60)

@@ -16,6 +16,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from interrupt import kill_after
 from porewater.pipeline import phase_table
 from porewater.protocol import protocol
 from porewater.scene import DECKS, SceneError, load_scene
@@ -283,19 +284,10 @@ def test_a_schedule_run_is_read_remade_and_diagnosed_as_any_run(lattice, tmp_pat
 
 @pytest.mark.slow
 def test_a_schedule_run_killed_mid_step_resumes_to_the_same_steps(lattice, tmp_path):
-    import signal
-    import time
-
     out, _ = lattice
     killed = tmp_path / "killed"
     cmd = [sys.executable, str(ROOT / "run.py"), "mini_oedometer_lattice", "--out", str(killed)]
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.time() + 300
-    while not (killed / "state" / "step_02.stage_003.json").exists():
-        assert proc.poll() is None and time.time() < deadline
-        time.sleep(0.02)
-    proc.send_signal(signal.SIGKILL)
-    proc.wait()
+    kill_after(cmd, killed / "state" / "step_02.stage_003.json")
     r = subprocess.run(cmd + ["--resume"], capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr
     assert "step 2 undrained: resumed from its checkpoint" in r.stderr

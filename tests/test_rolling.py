@@ -6,16 +6,15 @@ raising the drained strength, and a kill and resume that ends where the uninterr
 (the rolling history adopted from the checkpoint)."""
 import math
 import re
-import signal
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pandas as pd
 import pytest
 
 from porewater import contacts
+from interrupt import kill_after
 from porewater.scene import DECKS, SceneError, load_scene
 from postproc.geometry import grain_mass
 
@@ -123,13 +122,7 @@ def test_a_rolling_run_killed_while_shearing_resumes_to_the_uninterrupted_one(ro
     are the uninterrupted run's."""
     out = tmp_path / "killed"
     cmd = _command(out, ROLLING)
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.time() + 300
-    while not (out / "state" / "step_01.shear_001.json").exists():
-        assert proc.poll() is None and time.time() < deadline
-        time.sleep(0.02)
-    proc.send_signal(signal.SIGKILL)
-    proc.wait()
+    kill_after(cmd, out / "state" / "step_01.shear_001.json")
     assert not (out / "state" / "step_01.shear_002.json").exists(), "killed too late: segment 2 had ended"
     r = subprocess.run(cmd + ["--resume"], capture_output=True, text=True, timeout=900)
     assert r.returncode == 0, r.stderr
