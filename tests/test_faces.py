@@ -28,6 +28,18 @@ def _packing(damping=0.7):
     return e
 
 
+def _sealable_cell(e, compressibility_1_pa):
+    """A fix water/undrained cell, then the walls again after it (the cell must come first), all
+    of them fixed where they are; returns their positions."""
+    e.command("run 0")
+    w0 = e.walls()["position_m"]
+    e.command(f"fix cell all water/undrained walls walls compressibility {compressibility_1_pa}", "unfix walls",
+              "unfix criterion")
+    e.fragment("walls", **dict(zip(("xlo", "xhi", "ylo", "yhi", "zlo", "zhi"), w0)), kn_contact=1e5,
+               wall_water="rigid", gain=0.5, vmax=1.0, check_every=25)
+    return w0
+
+
 def _vector(e, name, k=0):
     return e.lmp.numpy.extract_fix("walls", 0, 1, VECTOR[name] + k - 1)
 
@@ -80,13 +92,8 @@ def test_constant_volume_faces_hold_the_volume_and_share_one_stress():
 def test_the_sealed_cell_is_the_volume_change_over_the_water_s_storage():
     e = _packing(damping=0.9)
     try:
-        e.command("run 0")
-        w0 = e.walls()["position_m"]
-        e.command("fix cell all water/undrained walls walls compressibility 1e-7", "unfix walls", "unfix criterion")
-        # the walls again after the cell (it must come first), all of them fixed, then a plate moved
-        e.fragment("walls", **dict(zip(("xlo", "xhi", "ylo", "yhi", "zlo", "zhi"), w0)), kn_contact=1e5,
-                   wall_water="rigid", gain=0.5, vmax=1.0, check_every=25)
-        e.command("run 0", "fix_modify cell seal")
+        w0 = _sealable_cell(e, 1e-7)
+        e.command("run 0", "fix_modify cell seal")  # then a plate moved
         radii = e.gather("radius", 1)
         v_pore = _box(w0) - np.sum(4 / 3 * np.pi * radii**3)
         cell = e.fix_vector("cell", UNDRAINED)
@@ -107,11 +114,7 @@ def test_the_coupled_servo_closes_a_stiff_fluid_in_one_step():
     total stress is at the target after the first step (the explicit servo took hundreds)."""
     e = _packing()
     try:
-        e.command("run 0")
-        w0 = e.walls()["position_m"]
-        e.command("fix cell all water/undrained walls walls compressibility 4.6e-10", "unfix walls", "unfix criterion")
-        e.fragment("walls", **dict(zip(("xlo", "xhi", "ylo", "yhi", "zlo", "zhi"), w0)), kn_contact=1e5,
-                   wall_water="rigid", gain=0.5, vmax=1.0, check_every=25)
+        _sealable_cell(e, 4.6e-10)
         e.command("run 0", "fix_modify cell seal", "fix_modify walls servo all 2.2e4", "fix_modify walls fixed zlo",
                   "run 2")
         stress = e.walls()["stress_pa"][[0, 1, 2, 3, 5]]
