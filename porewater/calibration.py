@@ -13,7 +13,7 @@ from postproc import geometry
 from . import packing
 from .contacts import chain_model
 from .grid_calibration import GRID_STORAGE_CELLS, elastic_moduli, grid_dry_storage, one_d_faces
-from .protocol import CALIBRATED, SEATED, Face, oedometer_faces
+from .protocol import SEATED, Face
 from .records import Calibration, Seated
 
 

@@ -18,7 +18,6 @@ from pathlib import Path
 import numpy as np
 import scipy.sparse as sp
 
-from postproc import geometry
 from postproc.grid import FACES, Grid
 from postproc.grid_flow import Drain, Flow, cell_matrices_1d
 
