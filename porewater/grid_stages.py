@@ -19,8 +19,8 @@ import scipy.sparse as sp
 from postproc import mandel, terzaghi
 
 from . import coupling
-from .protocol import SEATED, Step  # noqa: F401
-from .field import analytic, drainage_path, length, load_axis  # noqa: F401  (re-exported)
+from .protocol import SEATED, Step
+from .field import analytic, drainage_path, length, load_axis
 from .records import Calibration, Stage, Undrained
 from .undrained import exclude_rattlers, field_bounds
 
