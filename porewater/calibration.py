@@ -69,7 +69,7 @@ def calibrate(system, seated: Seated) -> Calibration:
 
     system.restore(SEATED)
     system.record_reference()  # the layer boundaries measure each layer's strain from here
-    axis = ("xlo", "xhi", "ylo", "yhi", "zlo", "zhi").index(s.load.face) // 2  # the loaded face's (z by default)
+    axis = geometry.face_axis(s.load.face)  # the loaded face's (z by default)
     steps_1d, w1 = system.load("calibrate 1D", one_d_faces(s, loaded))
     e1 = geometry.void_ratio(geometry.box_volume(w1["position_m"]), grains)
     d_sigma_v = 0.5 * ((w1["stress_pa"][2 * axis] - sig0[2 * axis]) + (w1["stress_pa"][2 * axis + 1] - sig0[2 * axis + 1]))

@@ -10,10 +10,11 @@ from pathlib import Path
 
 import numpy as np
 
+from postproc.geometry import WALLS
+
 ROOT = Path(__file__).resolve().parent.parent
 TEMPLATES = ROOT / "decks" / "templates"
 PLUGIN = Path(os.environ.get("POREWATER_PLUGIN", ROOT / "build" / "fixwaterplugin.so"))
-WALLS = ("xlo", "xhi", "ylo", "yhi", "zlo", "zhi")
 
 
 def _vector_layout(header: str) -> dict[str, int]:

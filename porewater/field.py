@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import scipy.sparse as sp
 
+from postproc.geometry import face_axis
 from postproc.grid import FACES, Grid
 from postproc.grid_flow import Drain, Flow, cell_matrices_1d
 
@@ -89,7 +90,7 @@ class FieldModel:
         # two opposite walls both servoed (held): a net horizontal force of the grains' quadrature
         # would drift the sample between them (measured on mandel: 0.15 % servo errors, 70 um of
         # drift); consistent loads leave none
-        axes = {("xlo", "xhi", "ylo", "yhi", "zlo", "zhi").index(w) // 2 for w in [scene.load.face, *scene.load.held_faces]}
+        axes = {face_axis(w) for w in [scene.load.face, *scene.load.held_faces]}
         opposed = any(sum(w in [scene.load.face, *scene.load.held_faces] for w in FACES[2 * a:2 * a + 2]) == 2
                       for a in axes)
         loads = "consistent" if opposed else f.face_loads
@@ -165,7 +166,7 @@ class FieldModel:
         or with cell_centres reached through their half cell (a conductance k A / (gamma_w h/2) from
         the face's nodes to p = 0 at the wall, the finite-volume boundary), and the drains; all sealed
         when not drained (the undrained loading)."""
-        centred_faces = tuple(face for face in self.drained if self.centred[FACES.index(face) // 2])
+        centred_faces = tuple(face for face in self.drained if self.centred[face_axis(face)])
         held = tuple(face for face in self.drained if face not in centred_faces) if drained else ()
         flow = Flow(grid, self._flow_permeability(), self.unit_weight_n_m3, held, self.drains(grid) if drained else ())
         if drained and centred_faces:
@@ -224,7 +225,7 @@ class FieldModel:
 
 def load_axis(scene) -> int:
     """The axis of the loaded face (load.face): the one the sample settles along."""
-    return ("xlo", "xhi", "ylo", "yhi", "zlo", "zhi").index(scene.load.face) // 2
+    return face_axis(scene.load.face)
 
 
 def length(walls_m, axis: int) -> float:
@@ -240,7 +241,7 @@ def analytic(scene) -> str:
     if f.drain_xy_m:
         return "barron"
     drained = f.drained()
-    if drained and all(("xlo", "xhi", "ylo", "yhi", "zlo", "zhi").index(face) // 2 == axis for face in drained):
+    if drained and all(face_axis(face) == axis for face in drained):
         return "terzaghi"
     return "none"
 

@@ -6,6 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
+from postproc.geometry import face_axis
+
 from .field import DEGREE, FieldModel, initial_walls, read_permeability
 
 
@@ -35,7 +37,7 @@ def check_grid(scene) -> None:
                              f"{int((walls[2 * a + 1] - walls[2 * a]) / least)} cells along {'xyz'[a]}")
     if f.drained_boundary == "cell_centres":
         for face in f.drained():
-            a = ("xlo", "xhi", "ylo", "yhi", "zlo", "zhi").index(face) // 2
+            a = face_axis(face)
             if f.grid_cells[a] < 2:
                 raise ValueError(f"fluid.grid_cells = {list(f.grid_cells)}: one cell along {'xyz'[a]}, which drains "
                                  f"through {face}: the cells' centres carry the nodes, so a drained axis needs two or more")

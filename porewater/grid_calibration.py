@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from postproc.geometry import WALLS, face_axis
+
 from .protocol import SEATED, Face, oedometer_faces
 from .records import Seated
 
@@ -16,7 +18,7 @@ def one_d_faces(scene, sigma_pa: float) -> tuple[Face, ...]:
     """The 1D calibration's faces: the loaded face servoed to sigma_pa, every other fixed (the held
     faces too: m_v is the constrained compressibility, Eq 39)."""
     return tuple(Face(mode="servo", stress_pa=sigma_pa) if w == scene.load.face else Face()
-                 for w in ("xlo", "xhi", "ylo", "yhi", "zlo", "zhi"))
+                 for w in WALLS)
 
 
 def plane_strain_moduli(strain_load: float, strain_held: float, d_sigma_pa: float) -> tuple[float, float]:
@@ -32,8 +34,7 @@ def elastic_moduli(system, seated: Seated, loaded_pa: float) -> tuple[tuple[floa
     """The dry skeleton's E and nu with the protocol's boundaries: the loaded face to loaded_pa, the
     held faces at the seating stress, the rest fixed (Mandel's plane strain, docs/method.md s.12)."""
     s = system.scene
-    axes = ("xlo", "xhi", "ylo", "yhi", "zlo", "zhi")
-    axis, held = axes.index(s.load.face) // 2, axes.index(s.load.held_faces[0]) // 2
+    axis, held = face_axis(s.load.face), face_axis(s.load.held_faces[0])
     system.restore(SEATED)
     steps, w = system.load("calibrate elastic (the protocol's faces)", oedometer_faces(s, loaded_pa))
     w0, w1 = np.asarray(seated.walls_m), np.asarray(w["position_m"])

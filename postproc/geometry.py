@@ -13,6 +13,11 @@ from scipy.spatial import cKDTree
 WALLS = ("xlo", "xhi", "ylo", "yhi", "zlo", "zhi")
 
 
+def face_axis(face: str) -> int:
+    """The axis (0 x, 1 y, 2 z) the wall named `face` (one of WALLS) is normal to."""
+    return WALLS.index(face) // 2
+
+
 def base_area(walls_m) -> float:
     """The area between the lateral walls (m2): the z walls' area, the oedometer's section."""
     return (walls_m[1] - walls_m[0]) * (walls_m[3] - walls_m[2])

@@ -56,7 +56,7 @@ import scipy.sparse as sp
 from scipy.interpolate import BSpline
 from scipy.sparse.linalg import lsqr
 
-FACES = ("xlo", "xhi", "ylo", "yhi", "zlo", "zhi")
+from .geometry import WALLS as FACES
 CUBE_HALF = 0.5 * (4 * np.pi / 3) ** (1 / 3)  # half the side of the cube of a sphere's volume, over its radius
 
 

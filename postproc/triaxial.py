@@ -73,7 +73,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-WALLS = ("xlo", "xhi", "ylo", "yhi", "zlo", "zhi")
+from .geometry import WALLS
 QUASI_STATIC_INERTIAL_NUMBER = 1e-3  # GDR MiDi (2004): below it, rate-independent
 R_U_LIQUEFACTION = 0.95
 DA_STRAIN_LIQUEFACTION = 0.05  # double amplitude axial strain (Ishihara 1993; ASTM D5311)
