@@ -8,8 +8,10 @@ Per free node, dV the pore-volume increase over the step (the transpose of the c
 
 c the residual the earlier steps left (carried, so that the run's balance closes to the last
 step's), C = n C_w M the water's storage, K the conductance (postproc.grid_flow). One iteration
-solves the flow with the skeleton's dependence on p replaced by a stabilising storage S_fs = m_v M
-(the drained 1D compressibility's consistent storage: a local skeleton's exact one),
+solves the flow with the skeleton's dependence on p replaced by a stabilising storage S_fs = m_v
+(M + l^2 L) (the drained 1D compressibility's consistent storage, a local skeleton's exact one, made
+stiffer for modes shorter than l, where the DEM's nodal response is grain-scale rearrangement;
+porewater.field.FieldModel.skeleton_storage),
 
     (S_fs + C + theta dt K) (p^{k+1} - p^k) = -r(p^k),
 

@@ -20,7 +20,7 @@ import scipy.sparse as sp
 
 from postproc.geometry import face_axis
 from postproc.grid import FACES, Grid
-from postproc.grid_flow import Drain, Flow, cell_matrices_1d
+from postproc.grid_flow import Drain, Flow, cell_matrices_1d, conductance
 
 DEGREE = {"q1": 1, "quadratic": 2}
 
@@ -189,9 +189,14 @@ class FieldModel:
         """n C_w M (m3/Pa)."""
         return (porosity * self.water_compressibility_m2_n * self.mass(grid, walls_m)).tocsr()
 
-    def skeleton_storage(self, grid: Grid, walls_m, m_v_m2_n: float):
-        """m_v M: a uniform skeleton's consistent storage (the fixed-stress split's stabilisation)."""
-        return (m_v_m2_n * self.mass(grid, walls_m)).tocsr()
+    def skeleton_storage(self, grid: Grid, walls_m, m_v_m2_n: float, length_m: float = 0.0):
+        """m_v (M + l^2 L), L = int grad N_i . grad N_j dV over the grid (the field is constant beyond
+        it): a uniform skeleton's consistent storage m_v M, made stiffer for modes shorter than l
+        (the fixed-stress split's stabilisation, docs/method.md s.12)."""
+        storage = m_v_m2_n * self.mass(grid, walls_m)
+        if length_m > 0:
+            storage = storage + m_v_m2_n * length_m**2 * conductance(grid, 1.0, 1.0)
+        return storage.tocsr()
 
     def tied_axes(self) -> tuple:
         """Axes of one cell between two sealed faces (and, across x and y, no drain): no flow along

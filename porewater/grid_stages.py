@@ -57,6 +57,11 @@ def undrained_guess(scene, calibration: Calibration, d_sigma: float) -> float:
     return calibration.b_value_1d * d_sigma
 
 
+def _split_length_m(system) -> float:
+    """The split's stabilisation length l (m): dissipation.split_length_diameters mean diameters."""
+    return system.scene.dissipation.split_length_diameters * 2 * system.scene.packing.mean_radius_m
+
+
 def _balance_scale(system, grid, walls_m, m_v_m2_n: float, u_pa: float) -> np.ndarray:
     """A node's residual that counts as 1: m_v V_i u_i (V_i = int N_i dV, the field extended to the walls)."""
     return m_v_m2_n * system.field_model.node_volumes_m3(grid, walls_m) * abs(u_pa)
@@ -186,7 +191,8 @@ def grid_darcy_stage(system, step: Step, index: int, time_s: float, und: Undrain
     flow = model.flow(grid, walls)
     m_v = und.balance_m_v_m2_n
     balance = coupling.CoupledStep(flow, model.water_storage(grid, walls, und.balance_porosity),
-                                   model.skeleton_storage(grid, walls, m_v), p_old, time_s - t_old, d.theta, carried,
+                                   model.skeleton_storage(grid, walls, m_v, _split_length_m(system)), p_old,
+                                   time_s - t_old, d.theta, carried,
                                    model.tie(grid))
     trial = GridTrial(system, f"step {step.index} stage {index} (t = {time_s:g} s)", checkpoint,
                       d.trial_start == "stage", step.faces)

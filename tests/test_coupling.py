@@ -8,6 +8,7 @@ import pytest
 import scipy.sparse as sp
 
 from porewater.coupling import CoupledStep, solve_step
+from postproc.grid_flow import conductance
 from porewater.field import FieldModel, initial_walls
 from porewater.scene import load_scene
 from postproc.field_references import mandel_volumes
@@ -119,3 +120,29 @@ def test_what_a_step_leaves_is_carried_and_the_run_balance_closes():
     compressed = (step.water_storage @ (p_old - p_start)).sum()  # the water's own volume change (C dp)
     assert drained + compressed - lost == pytest.approx(carried.sum(), abs=1e-9 * lost)
     assert abs(carried.sum()) > 1e-4 * lost  # the scatter is real: something is carried
+
+
+@pytest.mark.parametrize("softness_diameters", [1.0, 1.5, 2.0])
+def test_grain_scale_soft_modes_need_the_stiffened_split(softness_diameters):
+    """A skeleton softer than m_v M in its grain-scale modes (storage m_v (M + lambda^2 L), as the
+    DEM's nodal response on cells of a diameter): with S_fs = m_v M the split stalls where lambda
+    >= 1.5 d; with the default l = 2 d it converges within 8 equilibria to the monolithic solution."""
+    model, grid, walls = model_of((1, 1, 20))
+    d = 2 * load_scene("predictive_tall").packing.mean_radius_m
+    laplacian = conductance(grid, 1.0, 1.0)
+    s_true = (M_V * (model.mass(grid, walls) + (softness_diameters * d) ** 2 * laplacian)).tocsr()
+    scale = M_V * model.node_volumes_m3(grid, walls) * U0
+
+    def solve(length_m):
+        step = CoupledStep(model.flow(grid, walls), model.water_storage(grid, walls, 0.42),
+                           model.skeleton_storage(grid, walls, M_V, length_m), np.full(grid.n_nodes, U0), 30.0,
+                           0.55, np.zeros(grid.n_nodes), model.tie(grid))
+        sol = solve_step(step, lambda p: s_true @ (p - step.p_old_pa), scale, 1e-3, 30,
+                         start_dv_m3=np.zeros(grid.n_nodes))
+        return step, sol
+
+    step, sol = solve(2 * d)
+    assert sol.stop == "balance" and sol.trials <= 8
+    assert np.abs(sol.p_pa - monolithic(step, s_true)).max() <= 2e-3 * U0
+    if softness_diameters >= 1.5:
+        assert solve(0.0)[1].stop == "stalled"
