@@ -57,9 +57,14 @@ def undrained_guess(scene, calibration: Calibration, d_sigma: float) -> float:
     return calibration.b_value_1d * d_sigma
 
 
-def _split_length_m(system) -> float:
-    """The split's stabilisation length l (m): dissipation.split_length_diameters mean diameters."""
-    return system.scene.dissipation.split_length_diameters * 2 * system.scene.packing.mean_radius_m
+def split_length_m(scene) -> float:
+    """The split's stabilisation length l (m): dissipation.split_length_diameters mean diameters (by
+    default 1 for a random or a user's packing, whose nodal response on cells of a diameter is grain
+    rearrangement, and 0 for a lattice, whose rows respond as their chains' m_v M)."""
+    diameters = scene.dissipation.split_length_diameters
+    if diameters is None:
+        diameters = 0.0 if scene.packing.kind == "lattice" else 1.0
+    return diameters * 2 * scene.packing.mean_radius_m
 
 
 def _balance_scale(system, grid, walls_m, m_v_m2_n: float, u_pa: float) -> np.ndarray:
@@ -191,7 +196,7 @@ def grid_darcy_stage(system, step: Step, index: int, time_s: float, und: Undrain
     flow = model.flow(grid, walls)
     m_v = und.balance_m_v_m2_n
     balance = coupling.CoupledStep(flow, model.water_storage(grid, walls, und.balance_porosity),
-                                   model.skeleton_storage(grid, walls, m_v, _split_length_m(system)), p_old,
+                                   model.skeleton_storage(grid, walls, m_v, split_length_m(s)), p_old,
                                    time_s - t_old, d.theta, carried,
                                    model.tie(grid))
     trial = GridTrial(system, f"step {step.index} stage {index} (t = {time_s:g} s)", checkpoint,

@@ -419,10 +419,11 @@ class Dissipation(_Section):
     trial_start: Literal["stage", "previous_trial"] = key(
         "previous_trial", "where each solver trial starts: the stage's state (frictional packings) or the "
         "previous trial")
-    split_length_diameters: float = key(
-        2.0, "grid, darcy: the fixed-stress split's stabilisation S_fs = m_v (M + l^2 L), l this many mean grain "
+    split_length_diameters: float | None = key(
+        None, "grid, darcy: the fixed-stress split's stabilisation S_fs = m_v (M + l^2 L), l this many mean grain "
         "diameters: the drained storage for fields smoother than l, stiffer for the grain-scale modes whose DEM "
-        "response is the equilibria's scatter (docs/method.md s.12; 0: m_v M)", ge=0)
+        "response is grain rearrangement (docs/method.md s.12); default 1 for random and data packings, 0 for a "
+        "lattice (its rows' response is the chains' exact m_v M)", ge=0)
 
     @model_validator(mode="after")
     def _increasing(self):

@@ -10,6 +10,7 @@ import scipy.sparse as sp
 from porewater.coupling import CoupledStep, solve_step
 from postproc.grid_flow import conductance
 from porewater.field import FieldModel, initial_walls
+from porewater.grid_stages import split_length_m
 from porewater.scene import load_scene
 from postproc.field_references import mandel_volumes
 
@@ -122,13 +123,15 @@ def test_what_a_step_leaves_is_carried_and_the_run_balance_closes():
     assert abs(carried.sum()) > 1e-4 * lost  # the scatter is real: something is carried
 
 
-@pytest.mark.parametrize("softness_diameters", [1.0, 1.5, 2.0])
+@pytest.mark.parametrize("softness_diameters", [1.0, 1.5])
 def test_grain_scale_soft_modes_need_the_stiffened_split(softness_diameters):
     """A skeleton softer than m_v M in its grain-scale modes (storage m_v (M + lambda^2 L), as the
-    DEM's nodal response on cells of a diameter): with S_fs = m_v M the split stalls where lambda
-    >= 1.5 d; with the default l = 2 d it converges within 8 equilibria to the monolithic solution."""
+    DEM's nodal response on cells of a diameter of a random packing): with S_fs = m_v M the split
+    stalls where lambda >= 1.5 d; with a random packing's default l (1 d) it converges within 8
+    equilibria to the monolithic solution."""
+    scene = load_scene("predictive_tall")
     model, grid, walls = model_of((1, 1, 20))
-    d = 2 * load_scene("predictive_tall").packing.mean_radius_m
+    d = 2 * scene.packing.mean_radius_m
     laplacian = conductance(grid, 1.0, 1.0)
     s_true = (M_V * (model.mass(grid, walls) + (softness_diameters * d) ** 2 * laplacian)).tocsr()
     scale = M_V * model.node_volumes_m3(grid, walls) * U0
@@ -141,8 +144,16 @@ def test_grain_scale_soft_modes_need_the_stiffened_split(softness_diameters):
                          start_dv_m3=np.zeros(grid.n_nodes))
         return step, sol
 
-    step, sol = solve(2 * d)
+    assert split_length_m(scene) == pytest.approx(d)
+    step, sol = solve(split_length_m(scene))
     assert sol.stop == "balance" and sol.trials <= 8
     assert np.abs(sol.p_pa - monolithic(step, s_true)).max() <= 2e-3 * U0
     if softness_diameters >= 1.5:
         assert solve(0.0)[1].stop == "stalled"
+
+
+def test_a_lattice_keeps_the_split_at_its_chains_storage():
+    """A lattice's rows respond as their chains' m_v M: no stiffening by default; a key sets it."""
+    assert split_length_m(load_scene("mini_predictive")) == 0.0
+    assert split_length_m(load_scene("mini_predictive", ["dissipation.split_length_diameters=2"])) == pytest.approx(
+        4 * load_scene("mini_predictive").packing.radius_m)

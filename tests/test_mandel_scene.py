@@ -41,3 +41,36 @@ def test_the_centre_rises_above_the_undrained_pressure_as_mandel_says(run):
     s = run["summary"]
     assert s["mandel_peak_over_undrained"] > 1.0
     assert abs(s["mandel_peak_over_undrained"] - s["mandel"]["peak_ratio"]) <= 0.1, s["mandel_peak_over_undrained"]
+
+
+@pytest.fixture(scope="module")
+def lattice_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("mini_mandel_lattice")
+    r = subprocess.run([sys.executable, str(ROOT / "run.py"), "mini_mandel_lattice", "--out", str(out), "--set",
+                        "output.dump=false"], capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stderr
+    return {"summary": json.loads((out / "summary.json").read_text()), "stages": pd.read_csv(out / "stages.csv"),
+            "calibration": json.loads((out / "calibration.json").read_text())}
+
+
+def test_the_lattice_is_an_elastic_skeleton_with_no_poisson_effect(lattice_run):
+    """A lattice aligned with Mandel's axes slips nowhere (u_x depends on x, u_z on z only): nu = 0."""
+    assert abs(lattice_run["calibration"]["poisson_ratio"]) < 0.01
+
+
+def test_on_an_elastic_skeleton_the_coupling_is_mandels(lattice_run):
+    """The issue's checks on the elastic lattice, against the closed form written out here: p0 =
+    B (1 + nu_u) d_sigma / 3 with nu_u = (3 nu + B (1 - 2 nu)) / (3 - B (1 - 2 nu)) (incompressible
+    grains), the centre pressure at every stage, the Mandel-Cryer peak, the plates' settlement."""
+    s, stages, cal = lattice_run["summary"], lattice_run["stages"], lattice_run["calibration"]
+    nu, b = cal["poisson_ratio"], cal["b_value"]
+    nu_u = (3 * nu + b * (1 - 2 * nu)) / (3 - b * (1 - 2 * nu))
+    d_sigma = 3.0e4  # decks/mini_mandel_lattice.toml
+    p0 = b * (1 + nu_u) * d_sigma / 3
+    assert abs(s["mandel_p0_dem_pa"] / p0 - 1) <= 0.03
+    analytic = p0 * mandel.centre_pressure_ratio(stages["time_factor_mandel"].to_numpy(), nu, nu_u)
+    assert (abs(stages["p_center_pa"] - analytic) / p0).max() <= 0.05  # 3.9 % measured (11 cells)
+    peak, _ = mandel.mandel_cryer_peak(nu, nu_u)
+    assert peak > 1.14  # nu = 0: the largest rise, 15.5 %
+    assert s["mandel_peak_over_undrained"] == pytest.approx(peak, abs=0.03)
+    assert s["mandel_settlement_max_error"] <= 0.06  # 4.4 % measured
