@@ -33,10 +33,11 @@ struct FieldAxis {
   // t_i of the knot vector clamped for degree q (q + 1 end knots), i in [0, n + 2q]
   double knot(int q, int i) const { return std::min(1.0, std::max(0.0, double(i - q) / cells)); }
 
-  // the knot span of u in [0, 1] on the vector clamped for degree q: q + cell index
+  // the knot span of u in [0, 1] on the vector clamped for degree q: q + cell index (u n >= 0: the
+  // truncation is the floor, without floor's library call)
   int span(int q, double u) const
   {
-    int cell = static_cast<int>(std::floor(u * cells));
+    int cell = static_cast<int>(u * cells);
     return q + std::min(std::max(cell, 0), cells - 1);
   }
 
