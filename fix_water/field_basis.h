@@ -113,20 +113,19 @@ struct FieldAxis {
     }
   }
 
-  // degree 1: B_j(u) = max(0, 1 - |n u - j|), u clipped (the constant extension)
-  double hat(int j, double u) const
-  {
-    double t = std::min(1.0, std::max(0.0, u)) * cells;
-    return std::max(0.0, 1.0 - std::fabs(t - j));
-  }
+  // u clipped to [0, 1]: the functions extend constantly beyond the box
+  static double clipped(double u) { return std::min(1.0, std::max(0.0, u)); }
+
+  // degree 1: B_j(u) = max(0, 1 - |x|), x = n u - j with u clipped (the constant extension)
+  static double hat(double x) { return std::max(0.0, 1.0 - std::fabs(x)); }
 
   // degree 1: I_j(u) = int_0^u B_j, the constant extension included (B_0 = 1 below 0, B_n above 1):
-  // G(n u - j) / n, G the standard hat's integral from -infinity, less G(0) = 1/2 for the half
-  // hat at 0
-  double hat_integral(int j, double u) const
+  // G(x) / n, x = n u - j with u clipped (t = n u given), G the standard hat's integral from
+  // -infinity, less G(0) = 1/2 for the half hat at 0
+  double hat_integral(int j, double u, double t) const
   {
     if (j == 0 && u < 0.0) return u;
-    double x = std::min(1.0, std::max(0.0, u)) * cells - j;
+    double x = t - j;
     double g = x <= -1.0 ? 0.0 : x <= 0.0 ? 0.5 * (x + 1.0) * (x + 1.0) : x <= 1.0 ? 1.0 - 0.5 * (1.0 - x) * (1.0 - x) : 1.0;
     if (j == 0) g -= 0.5;
     double integral = g / cells;
@@ -139,26 +138,28 @@ struct FieldAxis {
   int averaged(double u, double h, double *value, double *slope, int &count) const
   {
     int p = degree;
-    int first = span(p, std::min(1.0, std::max(0.0, u - h))) - p;
-    int last = span(p, std::min(1.0, std::max(0.0, u + h)));
+    double hi = u + h, lo = u - h;
+    int first = span(p, clipped(lo)) - p;
+    int last = span(p, clipped(hi));
     count = last - first + 1;
     if (count > MAXFUN) {
       count = -1;
       return first;
     }
     if (p == 1) {    // the hats in closed form: the recursion's values, several times cheaper
+      double t_hi = clipped(hi) * cells, t_lo = clipped(lo) * cells;    // the ends in cells, once
       for (int k = 0; k < count; k++) {
         int j = first + k;
-        value[k] = (hat_integral(j, u + h) - hat_integral(j, u - h)) / (2.0 * h);
-        slope[k] = (hat(j, u + h) - hat(j, u - h)) / (2.0 * h);
+        value[k] = (hat_integral(j, hi, t_hi) - hat_integral(j, lo, t_lo)) / (2.0 * h);
+        slope[k] = (hat(t_hi - j) - hat(t_lo - j)) / (2.0 * h);
       }
       return first;
     }
     double ia[MAXFUN], ib[MAXFUN], va[MAXFUN], vb[MAXFUN];
-    integrals_at(u + h, first, count, ia);
-    integrals_at(u - h, first, count, ib);
-    values_at(u + h, first, count, va);
-    values_at(u - h, first, count, vb);
+    integrals_at(hi, first, count, ia);
+    integrals_at(lo, first, count, ib);
+    values_at(hi, first, count, va);
+    values_at(lo, first, count, vb);
     for (int k = 0; k < count; k++) {
       value[k] = (ia[k] - ib[k]) / (2.0 * h);
       slope[k] = (va[k] - vb[k]) / (2.0 * h);
