@@ -12,7 +12,7 @@ from postproc import geometry
 
 from . import packing
 from .contacts import chain_model
-from .grid_calibration import GRID_STORAGE_CELLS, elastic_moduli, grid_dry_storage, one_d_faces
+from .grid_calibration import GRID_STORAGE_CELLS, elastic_moduli, grid_dry_storage, one_d_faces, plane_strain_compliances
 from .protocol import SEATED, Face
 from .records import Calibration, Seated
 
@@ -95,6 +95,10 @@ def calibrate(system, seated: Seated) -> Calibration:
         field_start(system)  # the seated state without the rattlers: the field's start
         if needs_grid_storage(s):
             grid_storage, steps_storage = grid_dry_storage(system, seated, s.load.stress_increment_pa)
+    compliances, reciprocity, steps_compliance = [], float("nan"), 0
+    if system.grid_field and s.load.held_faces:  # Mandel's skeleton as measured (about its p0: half the increment)
+        compliances, reciprocity, steps_compliance = plane_strain_compliances(system, seated, loaded,
+                                                                              0.5 * s.load.stress_increment_pa)
 
     n0 = seated.porosity
     cw = s.fluid.water_compressibility_m2_n
@@ -104,9 +108,11 @@ def calibrate(system, seated: Seated) -> Calibration:
     chain = chain_model(s)
     return Calibration(m_v_m2_n=m_v, m_v_closed_form_m2_n=chain.drained_m_v() if chain else None, c_s_m2_n=c_s,
                        porosity=n0, b_value=b_eq23, b_value_1d=b_1d, b_target=float(target),
-                       dem_steps=steps_1d + steps_iso + steps_storage + steps_elastic, wall_s=time.perf_counter() - t0,
+                       dem_steps=steps_1d + steps_iso + steps_storage + steps_elastic + steps_compliance,
+                       wall_s=time.perf_counter() - t0,
                        m_v_layers_m2_n=m_v_layers.tolist(), youngs_modulus_pa=moduli[0],
-                       poisson_ratio=moduli[1], grid_storage_m3_pa=grid_storage)
+                       poisson_ratio=moduli[1], grid_storage_m3_pa=grid_storage,
+                       plane_strain_compliances_1_pa=compliances, compliance_reciprocity_error=reciprocity)
 
 
 

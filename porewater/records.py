@@ -63,6 +63,11 @@ class Calibration(Record):
     youngs_modulus_pa: float = float("nan")
     poisson_ratio: float = float("nan")
     grid_storage_m3_pa: list[list[float]] = field(default_factory=list)
+    # with held faces and the field: the drained plane-strain compliances [a11, a13, a33] (1/Pa; 1
+    # the held axis, 3 the loaded one) and how far a uniform pore pressure's loaded-axis strain is
+    # from the elastic skeleton's a13 + a33 (postproc/mandel_orthotropic.py)
+    plane_strain_compliances_1_pa: list[float] = field(default_factory=list)
+    compliance_reciprocity_error: float = float("nan")
 
 
 @dataclass(kw_only=True)

@@ -21,6 +21,7 @@ import pandas as pd
 from porewater.field import analytic, drainage_path, load_axis
 
 from . import barron, mandel, terzaghi
+from .mandel_orthotropic import OrthotropicMandel
 from .grid_flow import drain_equivalent_radius_m
 
 
@@ -156,9 +157,13 @@ def closed_form(scene, model, calibration, und, times_s) -> Closed | None:
         settle = h * (mandel.vertical_strain(tf, s_v, g, nu, nu_u) - eps_u)
         s_final = h * (mandel.drained_vertical_strain(s_v, g, nu) - eps_u)
         peak, t_peak = mandel.mandel_cryer_peak(nu, nu_u)
-        return Closed(kind, {"time_factor_mandel": tf, "p_center_analytic_pa": centre, "settlement_analytic_m": settle},
-                      {"mandel": {**mp, "peak_ratio": peak, "peak_time_factor": t_peak, "b_eq23": calibration.b_value,
-                                  "undrained_strain": eps_u}}, s_final)
+        columns = {"time_factor_mandel": tf, "p_center_analytic_pa": centre, "settlement_analytic_m": settle}
+        summary = {"mandel": {**mp, "peak_ratio": peak, "peak_time_factor": t_peak, "b_eq23": calibration.b_value,
+                              "undrained_strain": eps_u}}
+        if calibration.plane_strain_compliances_1_pa:
+            columns_o, summary["mandel_orthotropic"] = _orthotropic(scene, calibration, und, t, mp["half_width_m"])
+            columns.update(columns_o)
+        return Closed(kind, columns, summary, s_final)
     if kind == "barron" and model.degree == 1 and len(model.drain_fractions) == 1:
         grid = model.grid(und.walls_m)
         r_w = drain_equivalent_radius_m(*grid.cell_size_m[:2])
@@ -173,6 +178,27 @@ def closed_form(scene, model, calibration, und, times_s) -> Closed | None:
                       {"barron": {"drain_radius_m": r_w, "equivalent_diameter_m": d_e, "n": n,
                                   "mu": barron.mu_equal_strain(n), "c_h_m2_s": c_h}})
     return None
+
+
+def _orthotropic(scene, calibration, und, times_s, half_width_m: float):
+    """Mandel's solution for the skeleton's own measured plane-strain compliances
+    (postproc/mandel_orthotropic.py): stages.csv's columns and the summary's parameters."""
+    a11, a13, a33 = calibration.plane_strain_compliances_1_pa
+    k = float(np.asarray(scene.fluid.permeability_m_s, float).mean()) if not isinstance(
+        scene.fluid.permeability_m_s, Path) else float("nan")
+    m = OrthotropicMandel(a11, a13, a33, calibration.porosity * scene.fluid.water_compressibility_m2_n,
+                          k / scene.fluid.water_unit_weight_n_m3, half_width_m)
+    s_v, h = und.increment_pa, und.height_m
+    tf = m.time_factor(times_s)
+    p0 = m.initial_pressure_pa(s_v)
+    eps_u = m.undrained_vertical_strain(s_v)
+    peak, t_peak = m.peak()
+    columns = {"time_factor_mandel_orthotropic": tf, "p_center_orthotropic_pa": p0 * m.centre_pressure_ratio(tf),
+               "settlement_orthotropic_m": h * (m.vertical_strain(tf, s_v) - eps_u)}
+    return columns, {"a11_1_pa": a11, "a13_1_pa": a13, "a33_1_pa": a33, "ratio": m.ratio,
+                     "c_m2_s": m.consolidation_coefficient_m2_s, "p0_pa": p0, "peak_ratio": peak,
+                     "peak_time_factor": t_peak, "s_final_m": h * (a33 * s_v - eps_u),
+                     "reciprocity_error": calibration.compliance_reciprocity_error}
 
 
 def mandel_checks(rows, und, closed, s_final_m: float) -> dict:
@@ -190,7 +216,22 @@ def mandel_checks(rows, und, closed, s_final_m: float) -> dict:
             "mandel_peak_dem_over_p0": peak / p0, "mandel_peak_error": abs(peak / p0 - mp["peak_ratio"]),
             "mandel_peak_time_s": float(rows["time_s"].to_numpy()[int(np.argmax(centre))]),
             "mandel_settlement_max_error": float(settle.max()),
-            "mandel_settlement_rms_error": float(np.sqrt(np.mean(settle**2)))}
+            "mandel_settlement_rms_error": float(np.sqrt(np.mean(settle**2))), **_orthotropic_checks(rows, und, closed)}
+
+
+def _orthotropic_checks(rows, und, closed) -> dict:
+    """The same checks against the skeleton's own compliances' closed form (where measured)."""
+    mo = closed.summary.get("mandel_orthotropic")
+    if not mo:
+        return {}
+    p0 = mo["p0_pa"]
+    centre = rows["p_center_pa"].to_numpy()
+    settle = np.abs(rows["settlement_m"] - rows["settlement_orthotropic_m"]) / mo["s_final_m"]
+    return {"mandel_orthotropic_p0_error": abs(und.p_center_pa - p0) / p0,
+            "mandel_orthotropic_centre_max_error": float(np.max(np.abs(centre - rows["p_center_orthotropic_pa"]) / p0)),
+            "mandel_orthotropic_peak_error": abs(float(centre.max()) / p0 - mo["peak_ratio"]),
+            "mandel_orthotropic_settlement_max_error": float(settle.max()),
+            "mandel_orthotropic_settlement_rms_error": float(np.sqrt(np.mean(settle**2)))}
 
 
 def _values(grid, p) -> np.ndarray:

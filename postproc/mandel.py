@@ -77,8 +77,8 @@ def _check_ratios(nu: float, nu_u: float) -> None:
 
 
 @lru_cache(maxsize=64)
-def _roots_cached(nu: float, nu_u: float, n_terms: int) -> np.ndarray:
-    k = (1 - nu) / (nu_u - nu)  # > 1: tan a = k a has one root in each ((n-1) pi, (n-1/2) pi)
+def _roots_cached(k: float, n_terms: int) -> np.ndarray:
+    # k > 1: tan a = k a has one root in each ((n-1) pi, (n-1/2) pi)
     # sin a - k a cos a has the roots of tan a = k a without the poles of tan; at the lower end
     # of the bracket it is -k a cos a (< 0 on every branch once divided by cos a), at (n - 1/2) pi
     # it is sin a = +-1: a sign change in each bracket. The first bracket starts off a = 0, the
@@ -94,12 +94,19 @@ def _roots_cached(nu: float, nu_u: float, n_terms: int) -> np.ndarray:
     return out
 
 
+def roots_of_ratio(k: float, n_terms: int) -> np.ndarray:
+    """The first n_terms positive roots a_n of tan a = k a, k > 1 (brentq per branch)."""
+    if not k > 1.0:
+        raise ValueError(f"tan a = k a needs k > 1 for Mandel's roots, got {k}")
+    if n_terms < 1:
+        raise ValueError(f"need at least one term, got {n_terms}")
+    return _roots_cached(float(k), int(n_terms))
+
+
 def roots(nu: float, nu_u: float, n_terms: int) -> np.ndarray:
     """The first n_terms positive roots a_n of tan a = ((1 - nu)/(nu_u - nu)) a (brentq per branch)."""
     _check_ratios(nu, nu_u)
-    if n_terms < 1:
-        raise ValueError(f"need at least one term, got {n_terms}")
-    return _roots_cached(float(nu), float(nu_u), int(n_terms))
+    return roots_of_ratio((1 - nu) / (nu_u - nu), n_terms)
 
 
 def terms_needed(time_factor_t: float) -> int:

@@ -81,14 +81,16 @@ def test_the_report_is_remade_offline(field, tmp_path):
 
 
 def test_a_run_killed_during_a_stage_resumes_to_the_uninterrupted_one(field, tmp_path):
-    """SIGKILL once stage 2 is recorded, stage 3 under way, then --resume: the stage restarts
-    from stage 2's checkpoint and the run ends where the uninterrupted one did (1e-6 of s_f)."""
+    """SIGKILL once stage 2 is recorded (a later stage under way: a stage takes about 25 ms, so
+    which one is the poll's luck), then --resume: the stage restarts from the last checkpoint and
+    the run ends where the uninterrupted one did (1e-6 of s_f)."""
     if field["scene"].fluid.drainage != "top" or field["scene"].fluid.permeability_m_s != 1e-10:
         pytest.skip("one case is enough")
     out = tmp_path / "killed"
     cmd = [sys.executable, str(ROOT / "run.py"), "mini_predictive", "--out", str(out)]
-    kill_after(cmd, out / "state" / "step_01.stage_002.json")  # stage 2 recorded: stage 3 under way
-    assert not (out / "state" / "step_01.stage_003.json").exists(), "killed too late: stage 3 had ended"
+    kill_after(cmd, out / "state" / "step_01.stage_002.json")
+    last = len(field["stages"])
+    assert not (out / "state" / f"step_01.stage_{last:03d}.json").exists(), "killed too late: every stage had ended"
     r = subprocess.run(cmd + ["--resume"], capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr
     resumed = pd.read_csv(out / "stages.csv")

@@ -74,3 +74,20 @@ def test_on_an_elastic_skeleton_the_coupling_is_mandels(lattice_run):
     assert peak > 1.14  # nu = 0: the largest rise, 15.5 %
     assert s["mandel_peak_over_undrained"] == pytest.approx(peak, abs=0.03)
     assert s["mandel_settlement_max_error"] <= 0.06  # 4.4 % measured
+
+
+def test_the_skeletons_own_compliances_explain_the_random_packings_p0(run):
+    """mini_mandel's fabric is anisotropic (c / 2a = 1.08): Mandel's solution with its measured
+    plane-strain compliances (postproc/mandel_orthotropic.py) gives its p0 within 3 % (1.3 %
+    measured) where the isotropic closed form from E and nu misses by 6.9 %, and follows its centre
+    pressure closer than the isotropic one (5.7 % against 12.2 % of p0)."""
+    s = run["summary"]
+    assert s["mandel_orthotropic_p0_error"] <= 0.03 < s["mandel_p0_error"]
+    assert s["mandel_orthotropic_centre_max_error"] < 0.6 * s["mandel_centre_max_error"]
+
+
+def test_the_lattices_compliances_are_reciprocal(lattice_run):
+    """An elastic skeleton: a uniform pore pressure's vertical strain is a13 + a33 (0.5 % measured
+    on mandel_lattice; 12 % on mandel's random packing)."""
+    assert abs(lattice_run["calibration"]["compliance_reciprocity_error"]) < 0.02
+    assert lattice_run["summary"]["mandel_orthotropic_p0_error"] <= 0.03
