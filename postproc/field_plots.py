@@ -23,6 +23,9 @@ def centre_pressure(stages: pd.DataFrame, und, kind: str, path: Path) -> dict:
     if "p_center_analytic_pa" in stages:
         drawn["analytic_kpa"] = stages["p_center_analytic_pa"].to_numpy() / 1e3
         ax.semilogx(t, drawn["analytic_kpa"], "k-", label=f"{kind} (closed form)")
+    if "p_center_orthotropic_pa" in stages:
+        drawn["orthotropic_kpa"] = stages["p_center_orthotropic_pa"].to_numpy() / 1e3
+        ax.semilogx(t, drawn["orthotropic_kpa"], "C2-.", label=f"{kind}, the skeleton's own compliances")
     if "p_center_reference_pa" in stages:
         drawn["reference_kpa"] = stages["p_center_reference_pa"].to_numpy() / 1e3
         ax.semilogx(t, drawn["reference_kpa"], "C1--", label="the same grid, linear skeleton")
