@@ -68,7 +68,8 @@ def calibrate(system, seated: Seated) -> Calibration:
     loaded = s.load.seating_stress_pa + s.load.stress_increment_pa
 
     system.restore(SEATED)
-    system.record_reference()  # the layer boundaries measure each layer's strain from here
+    if not system.grid_field:
+        system.record_reference()  # the layer boundaries measure each layer's strain from here
     axis = geometry.face_axis(s.load.face)  # the loaded face's (z by default)
     steps_1d, w1 = system.load("calibrate 1D", one_d_faces(s, loaded))
     e1 = geometry.void_ratio(geometry.box_volume(w1["position_m"]), grains)

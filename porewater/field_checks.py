@@ -17,9 +17,6 @@ def check_grid(scene) -> None:
     if scene.water.model != "pressure":
         raise ValueError("fluid.grid_cells needs water.model = \"pressure\": the grid carries the pore pressure as a "
                          "field")
-    if scene.load.schedule_pa is not None:
-        raise ValueError("fluid.grid_cells with load.schedule_pa: the incremental test runs on the layers "
-                         "(dissipation.layers) for now")
     if scene.load.face in scene.load.held_faces:
         raise ValueError(f"load.held_faces: the loaded face {scene.load.face} is servoed to the load, not held")
     degree = DEGREE[f.grid_shape]

@@ -17,12 +17,14 @@ import numpy as np
 import scipy.sparse as sp
 
 from postproc import mandel, terzaghi
+from postproc import oedometer as oe
 
 from . import coupling
 from .protocol import SEATED, Step
 from .field import analytic, drainage_path, length, load_axis
-from .records import Calibration, Stage, Undrained
-from .undrained import exclude_rattlers, field_bounds
+from .engine import EngineError
+from .records import Calibration, Drained, Stage, Undrained
+from .undrained import HALF_STEP, exclude_rattlers, field_bounds
 
 FIELD_START = "seated_field"  # the seated state with the field's grains chosen (the rattlers left out)
 
@@ -84,20 +86,29 @@ def field_start(system) -> int:
     return rattlers
 
 
-def grid_undrained(system, step: Step, seated, calibration: Calibration) -> Undrained:
-    """Seated state -> the step's faces (the load) with every face sealed: the nodal pressures
-    solved so that D_i = the water's own compression (dt = 0), to the balance tolerance."""
+def grid_undrained(system, step: Step, seated, calibration: Calibration, start_checkpoint: str = FIELD_START,
+                   before: Drained | None = None, m_v_before: float | None = None) -> Undrained:
+    """The field's seated state (the first step) or the previous step's drained end (record
+    `before`, its secant m_v `m_v_before`: a schedule's later steps) -> the step's faces (the load)
+    with every face sealed: the nodal pressures solved so that D_i = the water's own compression
+    (dt = 0), to the balance tolerance. A schedule step's times follow from its c_v estimate
+    (estimate_step)."""
     t0 = time.perf_counter()
     s, model = system.scene, system.field_model
-    system.restore(FIELD_START)
+    system.restore(start_checkpoint)
     system.phase = f"step {step.index} undrained"
     system.set_faces(step.faces)
-    walls0 = np.asarray(seated.walls_m)
+    start = seated if before is None else before
+    walls0 = np.asarray(start.walls_m)
     grid = model.grid(walls0)
     flow = model.flow(grid, walls0, drained=False)
     d_sigma = step.increment_pa
-    guess = undrained_guess(s, calibration, d_sigma)
-    m_v, n = calibration.m_v_m2_n, calibration.porosity
+    if before is None:
+        guess = undrained_guess(s, calibration, d_sigma)
+        m_v, n = calibration.m_v_m2_n, calibration.porosity
+    else:  # the water against the step's own skeleton: B = 1 / (1 + n C_w / m_v) of Eq 23 with m_v
+        m_v, n = m_v_before, before.porosity
+        guess = d_sigma / (1.0 + n * s.fluid.water_compressibility_m2_n / m_v)
     # one unknown: sealed, the water cannot move, and the sample's total balance sets one pressure
     # (Skempton's B is the bulk's: METHOD.md s.7's undrained cell); node by node the DEM's scatter
     # drives pressures that differ by tens of per cent (measured on mini_mandel: 0.29 to 0.74 of
@@ -105,8 +116,8 @@ def grid_undrained(system, step: Step, seated, calibration: Calibration) -> Undr
     uniform = sp.csr_matrix(np.ones((grid.n_nodes, 1)))
     balance = coupling.CoupledStep(flow, model.water_storage(grid, walls0, n), model.skeleton_storage(grid, walls0, m_v),
                                    np.zeros(grid.n_nodes), 0.0, 1.0, np.zeros(grid.n_nodes), uniform)
-    # every trial from the seated state: a frictional skeleton's trial-and-error cycles would ratchet it
-    trial = GridTrial(system, f"step {step.index} undrained field", FIELD_START, True, step.faces)
+    # every trial from the step's start: a frictional skeleton's trial-and-error cycles would ratchet it
+    trial = GridTrial(system, f"step {step.index} undrained field", start_checkpoint, True, step.faces)
     secants = coupling.SecantModel()
     sol = coupling.solve_step(balance, trial, _balance_scale(system, grid, walls0, m_v, guess),
                               s.dissipation.balance_tolerance, s.undrained.max_iterations,
@@ -117,7 +128,7 @@ def grid_undrained(system, step: Step, seated, calibration: Calibration) -> Undr
     grid_now = model.grid(w["position_m"])
     volumes = model.node_volumes_m3(grid, walls0)
     u_mean = float(volumes @ sol.p_pa / volumes.sum())
-    increment = float(0.5 * ((w["stress_pa"] - np.asarray(seated.stress_pa))[2 * axis:2 * axis + 2]).sum())
+    increment = float(0.5 * ((w["stress_pa"] - np.asarray(start.stress_pa))[2 * axis:2 * axis + 2]).sum())
     size = length(w["position_m"], axis)
     # the uniform pressure is every node's undrained state: the first stage starts balanced node by
     # node, the bulk's residual spread over the nodes by their volumes. Carried node by node, the
@@ -133,13 +144,42 @@ def grid_undrained(system, step: Step, seated, calibration: Calibration) -> Undr
                        s_final_m=terzaghi.final_settlement(m_v, u_mean, size),
                        model={"carried_m3": carried.tolist(), "node_residual_m3": sol.residual_m3.tolist(), "stop": sol.stop,
                               "history": sol.history, "secants": len(secants.u)},
-                       sigma_from_pa=step.sigma_from_pa, sigma_to_pa=step.sigma_to_pa, times_s=list(step.times_s),
+                       sigma_from_pa=step.sigma_from_pa, sigma_to_pa=step.sigma_to_pa, times_s=list(step.times_s or []),
                        balance_porosity=n, balance_m_v_m2_n=m_v, nodal_pressure_pa=sol.p_pa.tolist(),
                        rattlers=len(system.unbanded_ids),
                        grid_box_m=list(map(float, np.r_[grid_now.lo_m, grid_now.lo_m + grid_now.lengths_m][[0, 3, 1, 4, 2, 5]])),
                        p_center_pa=model.centre_value(grid_now, sol.p_pa))
     system.checkpoint(step.undrained)
+    if step.times_s is None:
+        estimate_step(system, step, record, model.node_volumes_m3(grid_now, w["position_m"]).sum())
+    record.wall_s = time.perf_counter() - t0
     return record
+
+
+def estimate_step(system, step: Step, record: Undrained, volume_m3: float) -> None:
+    """A schedule step's c_v estimate from the secant m_v of its first half, every node lowered by
+    HALF_STEP of the increment from the undrained state (as porewater.undrained.estimate on the
+    layers: nearer the step's own secant than the tangent where an unloading skeleton is stiffer at
+    first); sets the step's times (Terzaghi's T_v and U ends of load.step_*), c_v, s_f and the
+    balance's m_v and porosity."""
+    s = system.scene
+    d_sigma = step.increment_pa
+    system.restore(step.undrained)
+    system.set_faces(step.faces)
+    system.set_nodal_pressures(np.asarray(record.nodal_pressure_pa) - HALF_STEP * d_sigma)
+    record.dem_steps += system.equilibrate(f"step {step.index} half-step response")
+    m_v = float(-np.sum(system.volume_changes()) / (volume_m3 * HALF_STEP * d_sigma))
+    if not m_v > 0:
+        raise EngineError(f"[step {step.index} undrained] the skeleton's measured response has no compressibility "
+                          f"(m_v {m_v:.4g} m2/N over half the step): not a skeleton in equilibrium")
+    c_v = s.consolidation_coefficient(m_v)
+    ld = s.load
+    record.times_s = oe.step_times(c_v, drainage_path(s, record.walls_m), step.stages, ld.step_first_time_factor,
+                                   ld.step_final_degree).tolist()
+    record.c_v_m2_s = c_v
+    record.s_final_m = terzaghi.final_settlement(m_v, record.u_initial_pa, record.height_m)
+    record.m_v_estimate_m2_n = m_v
+    record.balance_porosity, record.balance_m_v_m2_n = record.porosity, m_v
 
 
 def _box_list(grid) -> list[float]:

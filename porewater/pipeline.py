@@ -97,7 +97,10 @@ def _undrained(step: Step):
     def compute(ctx: RunContext) -> Undrained:
         r, k = ctx.records, step.index
         if ctx.system.grid_field:
-            return grid_stages.grid_undrained(ctx.system, step, r[SEATED], r[CALIBRATED])
+            if k == 1:
+                return grid_stages.grid_undrained(ctx.system, step, r[SEATED], r[CALIBRATED])
+            return grid_stages.grid_undrained(ctx.system, step, r[SEATED], r[CALIBRATED], start_of(ctx.steps, k),
+                                              r[ctx.steps[k - 2].drained], _secant_m_v(ctx, k - 1))
         if ctx.system.springs:
             return undrained.springs_undrained(ctx.system, step, r[SEATED], r[CALIBRATED])
         before = r[ctx.steps[k - 2].drained] if k > 1 else None

@@ -261,9 +261,16 @@ def drained_end(system, step: Step, und: Undrained, dump_path=None) -> Drained:
     t0 = time.perf_counter()
     s = system.scene
     system.restore(step.stage(step.stages))
-    trial = DemTrial(system, f"step {step.index} drained end", "pressure", "balance",
-                     reference_volumes_m3=np.zeros(s.dissipation.layers))
-    w = trial(np.zeros(s.dissipation.layers)).walls
+    if system.grid_field:  # every node at 0
+        system.set_faces(step.faces)
+        system.set_nodal_pressures(np.zeros(system.n_nodes))
+        steps = system.equilibrate(f"step {step.index} drained end")
+        w = system.walls()
+    else:
+        trial = DemTrial(system, f"step {step.index} drained end", "pressure", "balance",
+                         reference_volumes_m3=np.zeros(s.dissipation.layers))
+        w = trial(np.zeros(s.dissipation.layers)).walls
+        steps = trial.steps
     walls = list(w["position_m"])
     x, r = system.positions_radii()
     overlap = geometry.largest_overlap(x, r)
@@ -272,10 +279,11 @@ def drained_end(system, step: Step, und: Undrained, dump_path=None) -> Drained:
                      sigma_eff_v_pa=float(0.5 * (w["stress_pa"][4] + w["stress_pa"][5])),
                      void_ratio=geometry.void_ratio(geometry.box_volume(walls), system.grain_volume()),
                      height_m=geometry.height(walls), porosity=system.porosity(walls),
-                     layer_volume_m3=list(system.layer_volumes(walls)), max_overlap_m=overlap, dem_steps=trial.steps,
+                     layer_volume_m3=[] if system.grid_field else list(system.layer_volumes(walls)), max_overlap_m=overlap,
+                     dem_steps=steps,
                      wall_s=time.perf_counter() - t0)
     if dump_path is not None:
-        system.dump(dump_path, None, np.zeros(s.dissipation.layers))
+        system.dump(dump_path, None, None if system.grid_field else np.zeros(s.dissipation.layers))
     system.checkpoint(step.drained)
     return record
 

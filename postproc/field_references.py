@@ -75,12 +75,18 @@ def mandel_volumes(model, grid, walls_m, shear_modulus_pa: float, nu: float, ver
     return a, 2 * g * e0 * v / (lam + 2 * g), e, e0
 
 
-def same_discretisation(scene, model, calibration, und, times_s, measured: bool = True) -> Reference | None:
+def same_discretisation(scene, model, calibration, und, times_s, measured: bool = True,
+                        m_v_m2_n: float | None = None) -> Reference | None:
+    """The run's grid, theta and times with a linear skeleton: Mandel's plane strain from E and nu,
+    else the dry sample's measured storage (measured, where there is one) or m_v M (m_v_m2_n, by
+    default the calibration's: a schedule step gives its own secant, with its undrained porosity
+    and increment)."""
     kind = analytic(scene)
     theta = scene.dissipation.theta
     walls = und.walls_m
     grid = model.grid(walls)
-    water = model.water_storage(grid, walls, calibration.porosity)
+    porosity = calibration.porosity if m_v_m2_n is None else und.porosity
+    water = model.water_storage(grid, walls, porosity)
     flow = model.flow(grid, walls)
     if kind == "mandel":
         e_mod, nu = calibration.youngs_modulus_pa, calibration.poisson_ratio
@@ -93,12 +99,13 @@ def same_discretisation(scene, model, calibration, und, times_s, measured: bool 
         return Reference("mandel_grid (E, nu, the run's grid)", settle, np.array([model.centre_value(grid, p) for p in ps]),
                          p0)
     tie = model.tie(grid)  # the solver's unknowns: a measured storage is over them
-    storage = calibration.grid_storage_m3_pa
+    storage = calibration.grid_storage_m3_pa if measured else None
     if measured and storage and len(storage) == tie.shape[1]:
         s, label = np.asarray(storage, float), "the dry sample's measured storage (D M D, symmetric)"
     else:
-        s, label = calibration.m_v_m2_n * (tie.T @ model.mass(grid, walls) @ tie).toarray(), "m_v M (the dry m_v)"
-    d_sigma = scene.load.stress_increment_pa
+        m_v = calibration.m_v_m2_n if m_v_m2_n is None else m_v_m2_n
+        s, label = m_v * (tie.T @ model.mass(grid, walls) @ tie).toarray(), "m_v M (the dry m_v)"
+    d_sigma = scene.load.stress_increment_pa if m_v_m2_n is None else und.increment_pa
     water_q = (tie.T @ water @ tie).tocsr()
     flow_q = _QFlow(flow, tie)
     q0 = np.linalg.solve(s + water_q.toarray(), s @ np.full(tie.shape[1], d_sigma))

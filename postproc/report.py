@@ -35,14 +35,14 @@ def write_report(data) -> dict:
         from .shear_report import write_shear_report
 
         return write_shear_report(data, steps)
+    if steps[0].drained_end:  # an oedometer test (layers or the grid)
+        from .steps_report import write_schedule_report
+
+        return write_schedule_report(data, steps)
     if data.scene.fluid.grid:  # the grid's field (docs/method.md s.12)
         from .field_report import write_grid_report
 
         return write_grid_report(data, steps[0])
-    if steps[0].drained_end:  # an oedometer test
-        from .steps_report import write_schedule_report
-
-        return write_schedule_report(data, steps)
     return write_load_report(data, steps[0])
 
 

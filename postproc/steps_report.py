@@ -38,6 +38,14 @@ def step_reference(scene, step, und, drained) -> fv.Result:
     contact stiffnesses and the model's own undrained pressures; on other samples the DEM's
     measured secant storage of each layer over the consolidation, S_LL = (V_L,undrained -
     V_L,drained) / u_L,undrained, from the DEM's undrained pressures."""
+    if scene.fluid.grid:  # the step's grid with its own secant m_v M (the measured consolidation over u0)
+        from porewater.field import FieldModel
+
+        from .field_references import same_discretisation
+
+        secant = (und.height_m - drained.height_m) / (und.height_m * und.u_initial_pa)
+        return same_discretisation(scene, FieldModel.of(scene), None, und, und.times_s, measured=False,
+                                   m_v_m2_n=secant)
     area = geometry.base_area(und.walls_m)
     volumes = np.asarray(und.layer_volume_m3)
     column = fv.Column(volumes / area, np.asarray(scene.permeability_layers()), area, scene.fluid.water_unit_weight_n_m3,
@@ -93,7 +101,8 @@ def step_tables(data, steps) -> tuple[pd.DataFrame, pd.DataFrame, list[dict]]:
             "c_v_fv_casagrande_m2_s": _value(ref_fits.casagrande, "c_v_m2_s"),
             "c_v_fv_taylor_m2_s": _value(ref_fits.taylor, "c_v_m2_s"),
             "settlement_fv_max_error": float(np.max(np.abs(settlement - ref.settlement_m)) / abs(consolidation)),
-            "balance_stalled": sum(st.layers[0].stop == "stalled" for st in stages),
+            "balance_stalled": sum((st.model["stop"] if st.water_model == "grid" else st.layers[0].stop) == "stalled"
+                                   for st in stages),
             "equilibrations": und.iterations + sum(st.iterations for st in stages),
             "rattlers_unbanded": und.rattlers, "max_overlap_m": end.max_overlap_m, "reference_overlap_m": overlap_ref,
             "casagrande_note": fits.casagrande_note, "taylor_note": fits.taylor_note})

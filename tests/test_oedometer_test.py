@@ -326,3 +326,29 @@ def test_hertz_fitted_cv_within_15_percent_of_the_input(hertz):
         ratio = steps[f"c_v_{name}_m2_s"] / steps["c_v_input_m2_s"]
         assert ratio.notna().all(), pd.read_csv(out / "steps_check.csv")[f"{name}_note"].tolist()
         assert np.all(np.abs(ratio - 1) <= 0.15), ratio.tolist()
+
+
+@pytest.fixture(scope="module")
+def hertz_grid(tmp_path_factory, packing_cache_dir):
+    import os
+    env = {**os.environ, "POREWATER_CACHE": str(packing_cache_dir)}
+    out = run(tmp_path_factory, "mini_oedometer_test", "fluid.grid_cells=[1,1,6]", env=env)
+    return out, load_scene("mini_oedometer_test", ["fluid.grid_cells=[1,1,6]"])
+
+
+@pytest.mark.slow
+def test_the_grid_reads_every_step(hertz_grid):
+    """The schedule on the grid's field (docs/method.md s.12): every step's balance closes but at
+    most one stage's, both constructions read every step within 15 % of its c_v_input, and each
+    loading step follows its own grid's linear model (its secant m_v M) within 3 % of its
+    consolidation (the unload within 6 %)."""
+    out, scene = hertz_grid
+    steps = pd.read_csv(out / "steps.csv")
+    check = pd.read_csv(out / "steps_check.csv")
+    assert len(steps) == 4 and check["balance_stalled"].sum() <= 1
+    for name in ("casagrande", "taylor"):
+        ratio = steps[f"c_v_{name}_m2_s"] / steps["c_v_input_m2_s"]
+        assert ratio.notna().all() and np.all(np.abs(ratio - 1) <= 0.15), ratio.tolist()
+    assert np.all(check["settlement_fv_max_error"].iloc[:3] <= 0.03)
+    assert check["settlement_fv_max_error"].iloc[3] <= 0.06
+    assert steps["void_ratio"].iloc[3] > steps["void_ratio"].iloc[2]  # the unload swells
