@@ -111,6 +111,25 @@ def step_tables(data, steps) -> tuple[pd.DataFrame, pd.DataFrame, list[dict]]:
     return pd.DataFrame(rows, columns=STEP_COLUMNS), pd.DataFrame(checks), curves
 
 
+def _write_grid_fields(scene, records, steps, out) -> None:
+    """The grid's nodal pressures of every step: field.csv with a step column (stage 0 each step's
+    undrained state) and field/step_KK/stage_NNN.vtk."""
+    from porewater.field import FieldModel
+
+    from . import field_references as refs
+
+    model = FieldModel.of(scene)
+    frames = []
+    for step in steps:
+        und = records[step.undrained]
+        stages = [records[step.stage(i)] for i in range(1, step.stages + 1)]
+        frame = refs.field_table(scene, model, und, stages, None)
+        frame.insert(0, "step", step.index)
+        frames.append(frame)
+        refs.write_vtk(out / "field" / f"step_{step.index:02d}", scene, model, und, stages)
+    write_csv(out / "field.csv", pd.concat(frames, ignore_index=True))
+
+
 def write_schedule_report(data, steps) -> dict:
     from . import oedometer_plots  # matplotlib only where a figure is drawn
 
@@ -139,6 +158,8 @@ def write_schedule_report(data, steps) -> dict:
     write_csv(out / "layers.csv", layer_frame)
     write_csv(out / "steps_check.csv", checks)
     write_csv(out / "steps.csv", step_rows)
+    if scene.fluid.grid:
+        _write_grid_fields(scene, records, steps, out)
     info = data.info
     summary = {
         "mode": "schedule", "steps": len(step_rows), "seated_void_ratio": e0, "seated_sigma_eff_v_pa": s0,

@@ -352,3 +352,7 @@ def test_the_grid_reads_every_step(hertz_grid):
     assert np.all(check["settlement_fv_max_error"].iloc[:3] <= 0.03)
     assert check["settlement_fv_max_error"].iloc[3] <= 0.06
     assert steps["void_ratio"].iloc[3] > steps["void_ratio"].iloc[2]  # the unload swells
+    field = pd.read_csv(out / "field.csv")
+    assert list(field.columns[:8]) == ["step", "stage", "time_s", "node", "x_m", "y_m", "z_m", "p_pa"]
+    assert field.groupby("step")["stage"].nunique().tolist() == [13] * 4  # the undrained state and 12 stages
+    assert (out / "field" / "step_04" / "stage_012.vtk").exists()
