@@ -87,7 +87,7 @@ def main(argv=None) -> int:
                             both_faces=drained)
     s_f = summary["s_final_m"]
     m_v = cal["m_v_m2_n"]
-    c_v = k / (scene.fluid.water_unit_weight_n_m3 * m_v)
+    c_v = terzaghi.consolidation_coefficient(k, m_v, scene.fluid.water_unit_weight_n_m3)
     u_terz = terzaghi.degree_of_consolidation(terzaghi.time_factor(stages.time_s.to_numpy(), c_v, path))
     table = pd.DataFrame(dict(time_s=stages.time_s, U_dem=stages.settlement_m / s_f, U_terzaghi=u_terz,
                               U_nonlinear=nonlinear["settlement_m"] / s_f))

@@ -2,11 +2,11 @@
 """A finished Mandel run against Mandel's solution for its own skeleton's measured anisotropy
 (postproc/mandel_orthotropic.py; docs/validation.md, the grid).
 
-Two dry tests on the run's seated sample with its own faces (the plates under force control, the
-sides held at the confining stress, y fixed), each from the seated state:
-A, the plates' increment: a33 = eps_zz / d_sigma_z, a13 = eps_xx / d_sigma_z;
-B, a uniform pore pressure P (s'_xx = s'_zz = -P): a11 = -eps_xx / P - a13, and -eps_zz / P
-   against a13 + a33 (reciprocity: how far the skeleton is from a linear elastic one).
+The calibration's two dry tests (porewater.grid_calibration.plate_test and
+plane_strain_compliances) on the run's seated sample with its own faces, repeated offline with a
+pressure of choice: the plates' increment (a33, a13) and a uniform pore pressure P (a11, and how
+far -eps_zz / P is from a13 + a33: the skeleton's distance from a linear elastic one); for a run
+made before the calibration measured them.
 Then p0, the centre pressure and the plates' settlement from the orthotropic closed form beside
 the run's stages.csv.
 
@@ -30,26 +30,10 @@ import pandas as pd
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from postproc.mandel_orthotropic import OrthotropicMandel  # noqa: E402
-from porewater.grid_stages import FIELD_START  # noqa: E402
-from porewater.protocol import oedometer_faces  # noqa: E402
+from porewater.grid_calibration import plane_strain_compliances, plate_test  # noqa: E402
+from porewater.records import Seated  # noqa: E402
 from porewater.scene import load_scene  # noqa: E402
 from porewater.system import OedometerSystem  # noqa: E402
-
-
-def strains(w0, w1):
-    x0, x1 = np.asarray(w0["position_m"]), np.asarray(w1["position_m"])
-    return [((x0[2 * a + 1] - x0[2 * a]) - (x1[2 * a + 1] - x1[2 * a])) / (x0[2 * a + 1] - x0[2 * a]) for a in range(3)]
-
-
-def experiment(system, scene, label, sigma_pa, p_pa):
-    """(strains from the seated state, the walls' stresses at the end, DEM steps)."""
-    system.restore(FIELD_START)
-    w0 = system.walls()
-    system.set_faces(oedometer_faces(scene, sigma_pa))
-    system.set_nodal_pressures(np.full(system.n_nodes, p_pa))
-    steps = system.equilibrate(label)
-    w1 = system.walls()
-    return strains(w0, w1), np.asarray(w1["stress_pa"]), steps
 
 
 def main(argv=None) -> int:
@@ -64,20 +48,16 @@ def main(argv=None) -> int:
     scene = load_scene(scene_name)
     system = OedometerSystem(scene, work / "state", work / "lammps.log")
     seat, d_sigma = scene.load.seating_stress_pa, scene.load.stress_increment_pa
-    (ex_a, _, ez_a), stress_a, steps_a = experiment(system, scene, "A plates", seat + d_sigma, 0.0)
-    (ex_b, _, ez_b), _, steps_b = experiment(system, scene, "B uniform p", seat, pressure)
-    seated = json.loads((run / "state" / "seated.json").read_text())["record"]
-    stress_a = stress_a - np.asarray(seated["stress_pa"])  # the walls read 0 before a run: from the seated record
-    dz = 0.5 * (stress_a[4] + stress_a[5])  # the plates' stress increment as measured
-    a33, a13 = ez_a / dz, ex_a / dz
-    a11 = -ex_b / pressure - a13
-    reciprocity = (-ez_b / pressure) / (a13 + a33) - 1
+    seated = Seated.from_dict(json.loads((run / "state" / "seated.json").read_text())["record"])
+    plate = plate_test(system, seated, seat + d_sigma)  # the calibration's own two dry tests
+    (a11, a13, a33), reciprocity, steps_b = plane_strain_compliances(system, seated, plate, pressure)
+    steps_a = plate[3]
 
     cal = json.loads((run / "calibration.json").read_text())
     summary = json.loads((run / "summary.json").read_text())
     stages = pd.read_csv(run / "stages.csv")
     f = scene.fluid
-    walls = seated["walls_m"]
+    walls = seated.walls_m
     half_width = 0.5 * (walls[1] - walls[0])
     height = walls[5] - walls[4]
     m = OrthotropicMandel(a11, a13, a33, cal["porosity"] * f.water_compressibility_m2_n,

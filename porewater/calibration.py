@@ -12,7 +12,8 @@ from postproc import geometry
 
 from . import packing
 from .contacts import chain_model
-from .grid_calibration import GRID_STORAGE_CELLS, elastic_moduli, grid_dry_storage, one_d_faces, plane_strain_compliances
+from .grid_calibration import (GRID_STORAGE_CELLS, grid_dry_storage, one_d_faces, plane_strain_compliances,
+                               plane_strain_moduli, plate_test)
 from .protocol import SEATED, Face
 from .records import Calibration, Seated
 
@@ -80,9 +81,10 @@ def calibrate(system, seated: Seated) -> Calibration:
     else:  # each layer's own Eq 39 (lateral walls fixed: the volume strain is the thickness strain)
         h0 = geometry.layer_thicknesses(seated.walls_m, s.dissipation.layers)
         m_v_layers = (h0 + np.diff(system.layer_boundaries())) / h0 / d_sigma_v
-    moduli, steps_elastic = ((float("nan"), float("nan")), 0)
+    moduli, plate, steps_elastic = (float("nan"), float("nan")), None, 0
     if s.load.held_faces:
-        moduli, steps_elastic = elastic_moduli(system, seated, loaded)
+        plate = plate_test(system, seated, loaded)
+        moduli, steps_elastic = plane_strain_moduli(*plate[:3]), plate[3]
 
     system.restore(SEATED)
     steps_iso, wi = system.load("calibrate isotropic", isotropic_faces(loaded))
@@ -97,8 +99,8 @@ def calibrate(system, seated: Seated) -> Calibration:
         if needs_grid_storage(s):
             grid_storage, steps_storage = grid_dry_storage(system, seated, s.load.stress_increment_pa)
     compliances, reciprocity, steps_compliance = [], float("nan"), 0
-    if system.grid_field and s.load.held_faces:  # Mandel's skeleton as measured (about its p0: half the increment)
-        compliances, reciprocity, steps_compliance = plane_strain_compliances(system, seated, loaded,
+    if system.grid_field and plate is not None:  # Mandel's skeleton as measured (about its p0: half the increment)
+        compliances, reciprocity, steps_compliance = plane_strain_compliances(system, seated, plate,
                                                                               0.5 * s.load.stress_increment_pa)
 
     n0 = seated.porosity

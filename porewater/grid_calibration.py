@@ -35,48 +35,42 @@ def _strain(w0, w1, axis: int) -> float:
     return ((w0[2 * axis + 1] - w0[2 * axis]) - (w1[2 * axis + 1] - w1[2 * axis])) / (w0[2 * axis + 1] - w0[2 * axis])
 
 
-def plane_strain_compliances(system, seated: Seated, loaded_pa: float, pressure_pa: float) -> tuple[list[float], float, int]:
+def plate_test(system, seated: Seated, loaded_pa: float) -> tuple[float, float, float, int]:
+    """The dry skeleton with the protocol's faces from the seated state: the loaded face to
+    loaded_pa, the held faces at the seating stress, the rest fixed (Mandel's plane strain,
+    docs/method.md s.12). (The loaded axis's strain, the held axis's, the loaded face's stress
+    increment as measured, DEM steps.)"""
+    s = system.scene
+    axis, held = face_axis(s.load.face), face_axis(s.load.held_faces[0])
+    system.restore(SEATED)
+    steps, w = system.load("calibrate elastic (the protocol's faces)", oedometer_faces(s, loaded_pa))
+    w0, w1 = np.asarray(seated.walls_m), np.asarray(w["position_m"])
+    d_sigma = 0.5 * (w["stress_pa"][2 * axis] + w["stress_pa"][2 * axis + 1]
+                     - seated.stress_pa[2 * axis] - seated.stress_pa[2 * axis + 1])
+    return _strain(w0, w1, axis), _strain(w0, w1, held), d_sigma, steps
+
+
+def plane_strain_compliances(system, seated: Seated, plate, pressure_pa: float) -> tuple[list[float], float, int]:
     """The drained skeleton's [a11, a13, a33] (1/Pa, compression positive, 1 the held axis, 3 the
-    loaded one; postproc/mandel_orthotropic.py) with the protocol's faces, from two dry tests on the
-    field's seated state: the loaded face to loaded_pa (a33 = eps_3 / d_sigma, a13 = eps_1 / d_sigma),
-    and a uniform pore pressure P at the seating stress (s'_11 = s'_33 = -P: a11 = -eps_1 / P - a13).
+    loaded one; postproc/mandel_orthotropic.py) with the protocol's faces: from the plate test
+    (plate_test's result: a33 = eps_3 / d_sigma, a13 = eps_1 / d_sigma) and a uniform pore pressure P
+    at the seating stress on the field's seated state (s'_11 = s'_33 = -P: a11 = -eps_1 / P - a13).
     Also the elastic skeleton's reciprocity, -eps_3 / P against a13 + a33 (its relative error)."""
     from .grid_stages import FIELD_START
 
     s = system.scene
     axis, held = face_axis(s.load.face), face_axis(s.load.held_faces[0])
     w0 = np.asarray(seated.walls_m)
-    n_nodes = system.field_model.grid(w0).n_nodes
-
-    def test(label, sigma_pa, p_pa):
-        system.restore(FIELD_START)
-        system.set_faces(oedometer_faces(s, sigma_pa))
-        system.set_nodal_pressures(np.full(n_nodes, p_pa))
-        steps = system.equilibrate(label)
-        w = system.walls()
-        return np.asarray(w["position_m"]), np.asarray(w["stress_pa"]), steps
-
-    w_a, stress_a, steps_a = test("calibrate compliances: the loaded face", loaded_pa, 0.0)
-    d_sigma = 0.5 * (stress_a[2 * axis] + stress_a[2 * axis + 1] - seated.stress_pa[2 * axis] - seated.stress_pa[2 * axis + 1])
-    a33, a13 = _strain(w0, w_a, axis) / d_sigma, _strain(w0, w_a, held) / d_sigma
-    w_b, _, steps_b = test("calibrate compliances: a uniform pore pressure", s.load.seating_stress_pa, pressure_pa)
+    strain_load, strain_held, d_sigma, _ = plate
+    a33, a13 = strain_load / d_sigma, strain_held / d_sigma
+    system.restore(FIELD_START)
+    system.set_faces(oedometer_faces(s, s.load.seating_stress_pa))
+    system.set_nodal_pressures(np.full(system.field_model.grid(w0).n_nodes, pressure_pa))
+    steps = system.equilibrate("calibrate compliances: a uniform pore pressure")
+    w_b = np.asarray(system.walls()["position_m"])
     a11 = -_strain(w0, w_b, held) / pressure_pa - a13
     reciprocity = (-_strain(w0, w_b, axis) / pressure_pa) / (a13 + a33) - 1.0
-    return [float(a11), float(a13), float(a33)], float(reciprocity), steps_a + steps_b
-
-
-def elastic_moduli(system, seated: Seated, loaded_pa: float) -> tuple[tuple[float, float], int]:
-    """The dry skeleton's E and nu with the protocol's boundaries: the loaded face to loaded_pa, the
-    held faces at the seating stress, the rest fixed (Mandel's plane strain, docs/method.md s.12)."""
-    s = system.scene
-    axis, held = face_axis(s.load.face), face_axis(s.load.held_faces[0])
-    system.restore(SEATED)
-    steps, w = system.load("calibrate elastic (the protocol's faces)", oedometer_faces(s, loaded_pa))
-    w0, w1 = np.asarray(seated.walls_m), np.asarray(w["position_m"])
-    strain = lambda a: _strain(w0, w1, a)  # noqa: E731
-    d_sigma = 0.5 * (w["stress_pa"][2 * axis] + w["stress_pa"][2 * axis + 1]
-                     - seated.stress_pa[2 * axis] - seated.stress_pa[2 * axis + 1])
-    return plane_strain_moduli(strain(axis), strain(held), d_sigma), steps
+    return [float(a11), float(a13), float(a33)], float(reciprocity), steps
 
 
 def grid_dry_storage(system, seated: Seated, d_sigma_pa: float) -> tuple[list[list[float]], int]:

@@ -17,14 +17,13 @@ import numpy as np
 import scipy.sparse as sp
 
 from postproc import mandel, terzaghi
-from postproc import oedometer as oe
 
 from . import coupling
 from .protocol import SEATED, Step
 from .field import analytic, drainage_path, length, load_axis
 from .engine import EngineError
 from .records import Calibration, Drained, Stage, Undrained
-from .undrained import HALF_STEP, exclude_rattlers, field_bounds
+from .undrained import HALF_STEP, exclude_rattlers, field_bounds, set_step_estimate
 
 FIELD_START = "seated_field"  # the seated state with the field's grains chosen (the rattlers left out)
 
@@ -172,14 +171,7 @@ def estimate_step(system, step: Step, record: Undrained, volume_m3: float) -> No
     if not m_v > 0:
         raise EngineError(f"[step {step.index} undrained] the skeleton's measured response has no compressibility "
                           f"(m_v {m_v:.4g} m2/N over half the step): not a skeleton in equilibrium")
-    c_v = s.consolidation_coefficient(m_v)
-    ld = s.load
-    record.times_s = oe.step_times(c_v, drainage_path(s, record.walls_m), step.stages, ld.step_first_time_factor,
-                                   ld.step_final_degree).tolist()
-    record.c_v_m2_s = c_v
-    record.s_final_m = terzaghi.final_settlement(m_v, record.u_initial_pa, record.height_m)
-    record.m_v_estimate_m2_n = m_v
-    record.balance_porosity, record.balance_m_v_m2_n = record.porosity, m_v
+    set_step_estimate(s, step, record, m_v, s.consolidation_coefficient(m_v), drainage_path(s, record.walls_m))
 
 
 def _box_list(grid) -> list[float]:

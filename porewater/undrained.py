@@ -191,6 +191,19 @@ def field_undrained_balance(system, step: Step, v0, area_m2: float, porosity: fl
     return sol, trial
 
 
+def set_step_estimate(scene, step: Step, record: Undrained, m_v_m2_n: float, c_v_m2_s: float,
+                      drainage_path_m: float) -> None:
+    """A schedule step's estimate into its undrained record: its times (T_v of load.step_first_time_factor
+    to Terzaghi's U of load.step_final_degree), c_v, s_f, and the water balance's m_v and porosity."""
+    ld = scene.load
+    record.times_s = oe.step_times(c_v_m2_s, drainage_path_m, step.stages, ld.step_first_time_factor,
+                                   ld.step_final_degree).tolist()
+    record.c_v_m2_s = c_v_m2_s
+    record.s_final_m = terzaghi.final_settlement(m_v_m2_n, record.u_initial_pa, record.height_m)
+    record.m_v_estimate_m2_n = m_v_m2_n
+    record.balance_porosity, record.balance_m_v_m2_n = record.porosity, m_v_m2_n
+
+
 def estimate(system, step: Step, record: Undrained, area_m2: float) -> None:
     """A schedule step's response at its undrained state (finite differences in the direction it
     consolidates; stage 1 starts its balance from it) and its c_v estimate from the secant m_v of
@@ -214,12 +227,7 @@ def estimate(system, step: Step, record: Undrained, area_m2: float) -> None:
                           "skeleton in equilibrium")
     k_v = oe.vertical_permeability(volumes / area_m2, s.permeability_layers())
     c_v = terzaghi.consolidation_coefficient(k_v, m_v_est, s.fluid.water_unit_weight_n_m3)
-    d = terzaghi.drainage_path(record.height_m, step.drainage)
-    ld = s.load
-    record.times_s = oe.step_times(c_v, d, step.stages, ld.step_first_time_factor, ld.step_final_degree).tolist()
-    record.c_v_m2_s = c_v
-    record.s_final_m = terzaghi.final_settlement(m_v_est, record.u_initial_pa, record.height_m)
-    record.m_v_estimate_m2_n, record.m_v_tangent_m2_n = m_v_est, m_v_tangent
-    record.balance_porosity, record.balance_m_v_m2_n = record.porosity, m_v_est
+    set_step_estimate(s, step, record, m_v_est, c_v, terzaghi.drainage_path(record.height_m, step.drainage))
+    record.m_v_tangent_m2_n = m_v_tangent
     record.response, record.response_steps = response.to_dict(), trial.steps
     record.dem_steps += trial.steps

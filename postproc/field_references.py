@@ -130,6 +130,12 @@ class _QFlow:
         return out
 
 
+def _mean_permeability_m_s(scene) -> float:
+    """The scene's k, averaged over its values (NaN from a file: the closed forms take one k)."""
+    k = scene.fluid.permeability_m_s
+    return float("nan") if isinstance(k, Path) else float(np.asarray(k, float).mean())
+
+
 def mandel_parameters(scene, calibration, und) -> dict:
     """G, nu, B (of the model: 1 / (1 + n C_w K_dr), K_dr = E / (3 (1 - 2 nu))), nu_u, c, a, p0."""
     e, nu = calibration.youngs_modulus_pa, calibration.poisson_ratio
@@ -137,8 +143,7 @@ def mandel_parameters(scene, calibration, und) -> dict:
     b = 1.0 / (1.0 + calibration.porosity * scene.fluid.water_compressibility_m2_n * k_dr)
     g = e / (2 * (1 + nu))
     nu_u = mandel.undrained_poisson_ratio(nu, b)
-    k = float(np.asarray(scene.fluid.permeability_m_s, float).mean()) if not isinstance(
-        scene.fluid.permeability_m_s, Path) else float("nan")
+    k = _mean_permeability_m_s(scene)
     c = mandel.consolidation_coefficient(k, scene.fluid.water_unit_weight_n_m3, g, nu, b)
     a = 0.5 * (und.walls_m[1] - und.walls_m[0])
     return {"shear_modulus_pa": g, "nu": nu, "b": b, "nu_u": nu_u, "c_m2_s": c, "half_width_m": a,
@@ -191,8 +196,7 @@ def _orthotropic(scene, calibration, und, times_s, half_width_m: float):
     """Mandel's solution for the skeleton's own measured plane-strain compliances
     (postproc/mandel_orthotropic.py): stages.csv's columns and the summary's parameters."""
     a11, a13, a33 = calibration.plane_strain_compliances_1_pa
-    k = float(np.asarray(scene.fluid.permeability_m_s, float).mean()) if not isinstance(
-        scene.fluid.permeability_m_s, Path) else float("nan")
+    k = _mean_permeability_m_s(scene)
     m = OrthotropicMandel(a11, a13, a33, calibration.porosity * scene.fluid.water_compressibility_m2_n,
                           k / scene.fluid.water_unit_weight_n_m3, half_width_m)
     s_v, h = und.increment_pa, und.height_m
