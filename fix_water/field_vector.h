@@ -14,7 +14,8 @@ enum : int {
   WEIGHT_SUM = 17,     // sum of the grains' weights w_g (m3): the walls' box, where the field extends
   GRAINS = 18,         // grains the field acts on
   RAMPING = 19,        // 1 while a pressure change is being ramped in (fix_modify ramp), else 0
-  SIZE = 19,           // the fixed block; entry SIZE + 1 + i is node i's volume change
+  RENEWALS = 20,       // grains' operators evaluated anew since the last reset (every grain at every step with skin 0)
+  SIZE = 20,           // the fixed block; entry SIZE + 1 + i is node i's volume change
 };
 }    // namespace FieldVector
 }    // namespace LAMMPS_NS

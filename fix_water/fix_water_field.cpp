@@ -24,7 +24,7 @@ static const double CUBE_HALF = 0.5 * std::cbrt(4.0 * PI / 3.0);
 FixWaterField::FixWaterField(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), id_walls(nullptr), walls(nullptr), nnode(0), average(1), consistent(0), local_weights(1),
     grain_volume_sum(0.0), grains(0.0), ramp_steps(0), ramp_done(0), have_previous(false), nmax(0),
-    grain_pressure(nullptr)
+    grain_pressure(nullptr), skin(0.0), min_radius(0.0), frozen(nullptr), frozen_valid(false), renew(false)
 {
   int cells[3] = {0, 0, 0}, degree = 1;
   for (int f = 0; f < 6; f++) inset[f] = face_load[f] = 0.0;
@@ -63,6 +63,10 @@ FixWaterField::FixWaterField(LAMMPS *lmp, int narg, char **arg) :
       if (d < 0) error->all(FLERR, "fix water/field: centre takes an axis x, y or z, not {}", arg[iarg + 1]);
       centred[d] = 1;
       iarg += 2;
+    } else if (strcmp(arg[iarg], "skin") == 0) {
+      skin = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      if (!(skin >= 0.0)) error->all(FLERR, "fix water/field: skin must be >= 0, not {}", arg[iarg + 1]);
+      iarg += 2;
     } else if (strcmp(arg[iarg], "inset") == 0) {
       if (iarg + 2 >= narg) error->all(FLERR, "fix water/field: inset needs FACE R");
       int f = -1;
@@ -91,9 +95,9 @@ FixWaterField::FixWaterField(LAMMPS *lmp, int narg, char **arg) :
   target.assign(nnode, 0.0);
   ramp_start.assign(nnode, 0.0);
   share.assign(nnode, 0.0);
-  local.assign(nnode + 4, 0.0);
-  total.assign(nnode + 4, 0.0);
-  for (int f = 0; f < 6; f++) box[f] = previous_walls[f] = 0.0;
+  for (int f = 0; f < 6; f++) box[f] = previous_walls[f] = frozen_box[f] = 0.0;
+  local.assign(nnode + 5, 0.0);
+  total.assign(nnode + 5, 0.0);
 
   vector_flag = 1;
   size_vector = FieldVector::SIZE + nnode;
@@ -103,12 +107,17 @@ FixWaterField::FixWaterField(LAMMPS *lmp, int narg, char **arg) :
   peratom_flag = 1;
   size_peratom_cols = 0;
   peratom_freq = 1;
+  maxexchange = FROZEN;
+  grow_arrays(atom->nmax);
+  atom->add_callback(Atom::GROW);
 }
 
 FixWaterField::~FixWaterField()
 {
+  atom->delete_callback(id, Atom::GROW);
   delete[] id_walls;
   memory->destroy(grain_pressure);
+  memory->destroy(frozen);
 }
 
 int FixWaterField::setmask()
@@ -147,9 +156,15 @@ void FixWaterField::grid_box(double *out) const
 bool FixWaterField::grain_basis(int i, int *first, int *count, double (*val)[FieldAxis::MAXFUN],
                                 double (*slope)[FieldAxis::MAXFUN]) const
 {
-  double r = atom->radius[i];
+  return grain_basis(atom->x[i], atom->radius[i], box, first, count, val, slope);
+}
+
+// the same for a grain of radius r at x on the grid box on_box
+bool FixWaterField::grain_basis(const double *x, double r, const double *on_box, int *first, int *count,
+                                double (*val)[FieldAxis::MAXFUN], double (*slope)[FieldAxis::MAXFUN]) const
+{
   for (int d = 0; d < 3; d++) {
-    double len = box[2 * d + 1] - box[2 * d], u = (atom->x[i][d] - box[2 * d]) / len;
+    double len = on_box[2 * d + 1] - on_box[2 * d], u = (x[d] - on_box[2 * d]) / len;
     if (average) {
       first[d] = axis[d].averaged(u, CUBE_HALF * r / len, val[d], slope[d], count[d]);
       if (count[d] < 0) return false;
@@ -217,6 +232,11 @@ void FixWaterField::setup(int vflag)
   MPI_Allreduce(sums, all, 2, MPI_DOUBLE, MPI_SUM, world);
   grain_volume_sum = all[0];
   grains = all[1];
+  double mine = INFINITY;
+  for (int i = 0; i < atom->nlocal; i++)
+    if (atom->mask[i] & groupbit) mine = std::min(mine, atom->radius[i]);
+  MPI_Allreduce(&mine, &min_radius, 1, MPI_DOUBLE, MPI_MIN, world);
+  frozen_valid = false;    // this run's weights and faces are new: every operator anew
   if (grains == 0.0) error->all(FLERR, "fix water/field {}: the group holds no grain", id);
   grid_box(box);
   if (local_weights) share_volumes();
@@ -277,50 +297,8 @@ void FixWaterField::post_force_at(bool grains_moved)
   if (have_previous && comm->me == 0)    // rank 0 adds the faces' share: the sum over ranks counts it once
     local[nnode] += faces.volumes(axis, previous_walls, w, box, pressure, local.data());
   bool moving = grains_moved && have_previous;
-  double dt = update->dt;
-  double **v = atom->v, **f = atom->f;
   double net[3] = {0.0, 0.0, 0.0}, work = 0.0;
-  int overflow = 0;
-  int first[3], count[3];
-  double val[3][FieldAxis::MAXFUN], slope[3][FieldAxis::MAXFUN];
-  for (int i = 0; i < atom->nlocal; i++) {
-    if (!(atom->mask[i] & groupbit)) continue;
-    if (!grain_basis(i, first, count, val, slope)) {
-      overflow = 1;
-      continue;
-    }
-    double w = weight(i, first, count, val);
-    // grad p = sum_abc p_abc (S_a V_b V_c, V_a S_b V_c, V_a V_b S_c)
-    double g[3] = {0.0, 0.0, 0.0};
-    for (int a = 0; a < count[0]; a++)
-      for (int b = 0; b < count[1]; b++) {
-        const double *pc = &pressure[node(first[0] + a, first[1] + b, first[2])];
-        double sv = 0.0, ss = 0.0;
-        for (int c = 0; c < count[2]; c++) {
-          sv += pc[c] * val[2][c];
-          ss += pc[c] * slope[2][c];
-        }
-        g[0] += slope[0][a] * val[1][b] * sv;
-        g[1] += val[0][a] * slope[1][b] * sv;
-        g[2] += val[0][a] * val[1][b] * ss;
-      }
-    double force[3] = {-w * g[0], -w * g[1], -w * g[2]};
-    for (int d = 0; d < 3; d++) {
-      f[i][d] += force[d];
-      net[d] += force[d];
-    }
-    if (!moving) continue;
-    // the transpose: dV_i = -w <grad N_i> . dx, dx = dt v (the step's displacement)
-    double dx[3] = {dt * v[i][0], dt * v[i][1], dt * v[i][2]};
-    work += force[0] * dx[0] + force[1] * dx[1] + force[2] * dx[2];
-    for (int a = 0; a < count[0]; a++)
-      for (int b = 0; b < count[1]; b++) {
-        double in_plane = slope[0][a] * val[1][b] * dx[0] + val[0][a] * slope[1][b] * dx[1];
-        double normal = val[0][a] * val[1][b] * dx[2];
-        double *dv = &local[node(first[0] + a, first[1] + b, first[2])];
-        for (int c = 0; c < count[2]; c++) dv[c] -= w * (in_plane * val[2][c] + normal * slope[2][c]);
-      }
-  }
+  int overflow = skin > 0.0 ? grains_frozen(moving, net, work) : grains_every_step(moving, net, work);
   if (overflow)
     error->one(FLERR, "fix water/field {}: a grain's extent spans more than {} functions along an axis: "
                "use fewer cells or average no", id, FieldAxis::MAXFUN);
@@ -332,9 +310,158 @@ void FixWaterField::post_force_at(bool grains_moved)
   have_previous = true;
 }
 
+// grad p at a grain from its shape functions: sum_abc p_abc (S_a V_b V_c, V_a S_b V_c, V_a V_b S_c)
+void FixWaterField::gradient(const std::vector<double> &p, const int *first, const int *count,
+                             double (*val)[FieldAxis::MAXFUN], double (*slope)[FieldAxis::MAXFUN], double *g) const
+{
+  g[0] = g[1] = g[2] = 0.0;
+  for (int a = 0; a < count[0]; a++)
+    for (int b = 0; b < count[1]; b++) {
+      const double *pc = &p[node(first[0] + a, first[1] + b, first[2])];
+      double sv = 0.0, ss = 0.0;
+      for (int c = 0; c < count[2]; c++) {
+        sv += pc[c] * val[2][c];
+        ss += pc[c] * slope[2][c];
+      }
+      g[0] += slope[0][a] * val[1][b] * sv;
+      g[1] += val[0][a] * slope[1][b] * sv;
+      g[2] += val[0][a] * val[1][b] * ss;
+    }
+}
+
+// the transpose: dV_i -= w <grad N_i> . dx
+void FixWaterField::add_transpose(double w, const double *dx, const int *first, const int *count,
+                                  double (*val)[FieldAxis::MAXFUN], double (*slope)[FieldAxis::MAXFUN])
+{
+  for (int a = 0; a < count[0]; a++)
+    for (int b = 0; b < count[1]; b++) {
+      double in_plane = slope[0][a] * val[1][b] * dx[0] + val[0][a] * slope[1][b] * dx[1];
+      double normal = val[0][a] * val[1][b] * dx[2];
+      double *dv = &local[node(first[0] + a, first[1] + b, first[2])];
+      for (int c = 0; c < count[2]; c++) dv[c] -= w * (in_plane * val[2][c] + normal * slope[2][c]);
+    }
+}
+
+// The operator at every step on the current box; dV with the step's displacement dx = dt v.
+// Returns 1 when a grain's extent overflows MAXFUN.
+int FixWaterField::grains_every_step(bool moving, double *net, double &work)
+{
+  double dt = update->dt;
+  double **v = atom->v, **f = atom->f;
+  int first[3], count[3];
+  double val[3][FieldAxis::MAXFUN], slope[3][FieldAxis::MAXFUN];
+  int overflow = 0;
+  double renewed = 0.0;    // every grain's operator anew
+  for (int i = 0; i < atom->nlocal; i++) {
+    if (!(atom->mask[i] & groupbit)) continue;
+    if (!grain_basis(i, first, count, val, slope)) {
+      overflow = 1;
+      continue;
+    }
+    renewed += 1.0;
+    double w = weight(i, first, count, val), g[3];
+    gradient(pressure, first, count, val, slope, g);
+    double force[3] = {-w * g[0], -w * g[1], -w * g[2]};
+    for (int d = 0; d < 3; d++) {
+      f[i][d] += force[d];
+      net[d] += force[d];
+    }
+    if (!moving) continue;
+    double dx[3] = {dt * v[i][0], dt * v[i][1], dt * v[i][2]};
+    work += force[0] * dx[0] + force[1] * dx[1] + force[2] * dx[2];
+    add_transpose(w, dx, first, count, val, slope);
+  }
+  local[nnode + 4] += renewed;
+  return overflow;
+}
+
+// Grain i's operator frozen at its place on frozen_box: w_g and its forces at the ramp's start and
+// end (the same pressures when no ramp is under way)
+bool FixWaterField::freeze(int i)
+{
+  int first[3], count[3];
+  double val[3][FieldAxis::MAXFUN], slope[3][FieldAxis::MAXFUN];
+  if (!grain_basis(atom->x[i], atom->radius[i], frozen_box, first, count, val, slope)) return false;
+  double *c = frozen[i], g[3];
+  for (int d = 0; d < 3; d++) c[d] = atom->x[i][d];
+  c[3] = weight(i, first, count, val);
+  gradient(target, first, count, val, slope, g);
+  for (int d = 0; d < 3; d++) c[7 + d] = -c[3] * g[d];
+  if (ramp_done < ramp_steps) {
+    gradient(ramp_start, first, count, val, slope, g);
+    for (int d = 0; d < 3; d++) c[4 + d] = -c[3] * g[d];
+  } else {
+    for (int d = 0; d < 3; d++) c[4 + d] = c[7 + d];
+  }
+  return true;
+}
+
+// the grain's displacement since its freeze into the nodes' volume changes, by the frozen transpose
+void FixWaterField::thaw(int i)
+{
+  int first[3], count[3];
+  double val[3][FieldAxis::MAXFUN], slope[3][FieldAxis::MAXFUN];
+  const double *c = frozen[i];
+  grain_basis(c, atom->radius[i], frozen_box, first, count, val, slope);    // it froze: no overflow
+  double dx[3] = {atom->x[i][0] - c[0], atom->x[i][1] - c[1], atom->x[i][2] - c[2]};
+  add_transpose(c[3], dx, first, count, val, slope);
+}
+
+void FixWaterField::thaw_all()
+{
+  for (int i = 0; i < atom->nlocal; i++)
+    if (atom->mask[i] & groupbit) thaw(i);
+}
+
+// The frozen operators (skin > 0): renewed for a grain that moved skin r_g along an axis, for all
+// when the grid's bounds moved skin r_min or the pressures changed. The step's work is the force
+// it applied over the step's displacement, the one the frozen transpose takes.
+int FixWaterField::grains_frozen(bool moving, double *net, double &work)
+{
+  double shift = 0.0;
+  for (int k = 0; k < 6; k++) shift = std::max(shift, std::fabs(box[k] - frozen_box[k]));
+  bool all = !frozen_valid || renew || shift > skin * min_radius;
+  if (all) {
+    if (frozen_valid) thaw_all();
+    for (int k = 0; k < 6; k++) frozen_box[k] = box[k];
+  }
+  double fraction = ramp_done < ramp_steps ? static_cast<double>(ramp_done) / ramp_steps : 1.0;
+  double dt = update->dt;
+  double **x = atom->x, **v = atom->v, **f = atom->f;
+  int overflow = 0;
+  double renewed = 0.0;
+  for (int i = 0; i < atom->nlocal; i++) {
+    if (!(atom->mask[i] & groupbit)) continue;
+    double *c = frozen[i];
+    if (moving)
+      for (int d = 0; d < 3; d++) work += (c[4 + d] + fraction * (c[7 + d] - c[4 + d])) * dt * v[i][d];
+    double limit = skin * atom->radius[i];
+    if (all || std::fabs(x[i][0] - c[0]) > limit || std::fabs(x[i][1] - c[1]) > limit ||
+        std::fabs(x[i][2] - c[2]) > limit) {
+      if (!all) thaw(i);
+      if (!freeze(i)) {
+        overflow = 1;
+        continue;
+      }
+      renewed += 1.0;
+    }
+    for (int d = 0; d < 3; d++) {
+      double force = c[4 + d] + fraction * (c[7 + d] - c[4 + d]);
+      f[i][d] += force;
+      net[d] += force;
+    }
+  }
+  frozen_valid = true;
+  renew = false;
+  local[nnode + 4] += renewed;
+  return overflow;
+}
+
 void FixWaterField::post_run()
 {
-  MPI_Allreduce(local.data(), total.data(), nnode + 4, MPI_DOUBLE, MPI_SUM, world);
+  if (frozen_valid) thaw_all();    // every grain's displacement into the volumes before they are read
+  frozen_valid = false;
+  MPI_Allreduce(local.data(), total.data(), nnode + 5, MPI_DOUBLE, MPI_SUM, world);
   grain_pressures();
 }
 
@@ -363,7 +490,30 @@ void FixWaterField::grain_pressures()
 
 double FixWaterField::memory_usage()
 {
-  return static_cast<double>(nmax) * sizeof(double) + 15.0 * nnode * sizeof(double);
+  return static_cast<double>(nmax) * sizeof(double) + static_cast<double>(atom->nmax) * FROZEN * sizeof(double) +
+      15.0 * nnode * sizeof(double);
+}
+
+void FixWaterField::grow_arrays(int n)
+{
+  memory->grow(frozen, n, FROZEN, "water/field:frozen");
+}
+
+void FixWaterField::copy_arrays(int i, int j, int /*delflag*/)
+{
+  for (int k = 0; k < FROZEN; k++) frozen[j][k] = frozen[i][k];
+}
+
+int FixWaterField::pack_exchange(int i, double *buf)
+{
+  for (int k = 0; k < FROZEN; k++) buf[k] = frozen[i][k];
+  return FROZEN;
+}
+
+int FixWaterField::unpack_exchange(int n, double *buf)
+{
+  for (int k = 0; k < FROZEN; k++) frozen[n][k] = buf[k];
+  return FROZEN;
 }
 
 int FixWaterField::modify_param(int narg, char **arg)
@@ -378,6 +528,7 @@ int FixWaterField::modify_param(int narg, char **arg)
     }
     ramp_done = 0;
     if (ramp_steps == 0) pressure = target;
+    renew = true;
     return nnode + 1;
   }
   if (strcmp(arg[0], "ramp") == 0) {
@@ -390,6 +541,7 @@ int FixWaterField::modify_param(int narg, char **arg)
     if (narg < 2 || strcmp(arg[1], "reset") != 0) error->all(FLERR, "fix_modify {}: use volumes reset", id);
     for (auto &value : local) value = 0.0;
     for (auto &value : total) value = 0.0;
+    frozen_valid = false;    // the displacements so far are not this reset's
     return 2;
   }
   return 0;
@@ -409,6 +561,7 @@ double FixWaterField::compute_vector(int n)
   }
   if (entry == GRAINS) return grains;
   if (entry == RAMPING) return ramp_done < ramp_steps ? 1.0 : 0.0;
+  if (entry == RENEWALS) return total[nnode + 4];
   return total[entry - SIZE - 1];
 }
 

@@ -3,7 +3,7 @@
 
      fix ID group water/field walls WALLS_ID cells NX NY NZ [degree 1|2] [average yes|no]
                                 [weights local|uniform] [loads exact|consistent] [inset FACE R ...]
-                                [centre x|y|z ...]
+                                [centre x|y|z ...] [skin S]
      fix_modify ID pressure P_0 ... P_{n-1}    nodal pressures (Pa), node (a ny' + b) nz' + c
      fix_modify ID ramp N                      later pressure changes ramped over N steps (0: at once)
      fix_modify ID volumes reset               the nodes' volume changes (and work) from zero
@@ -31,6 +31,12 @@
      volume change exactly and the field's work on grains and faces is sum_i p_i dV_i.
    dx_g is dt v_g at post_force (velocity Verlet: the step's displacement); a run's setup adds
    the walls' last move of the run before (the servo moves them after their forces).
+   With skin S > 0 each grain's operator (w_g and <grad N_i> at its place, on the grid box of the
+   last renewal) is frozen until the grain moves S r_g from that place along an axis, or the grid's
+   bounds move S r_min, or the nodal pressures change: the force is the frozen operator's (a ramp
+   interpolates its forces at the ramp's two ends), and the frozen operator's transpose takes the
+   grain's whole displacement since the freeze when it is renewed and at the run's end. Both
+   identities hold for any S; S = 0 evaluates the operator at every step.
    Sums are local during a run and reduced over ranks at its end (post_run): no per-step
    communication. Define it after gravity and before the walls (checked at init).
 
@@ -68,6 +74,10 @@ class FixWaterField : public Fix {
   double compute_vector(int) override;
   void write_restart(FILE *) override;
   void restart(char *) override;
+  void grow_arrays(int) override;
+  void copy_arrays(int, int, int) override;
+  int pack_exchange(int, double *) override;
+  int unpack_exchange(int, double *) override;
 
  private:
   char *id_walls;
@@ -91,6 +101,13 @@ class FixWaterField : public Fix {
   bool have_previous;
   int nmax;
   double *grain_pressure;        // the per-atom vector
+  double skin;                   // the freeze distance over the grain's radius (0: no freezing)
+  double min_radius;             // over the group (all ranks), set at setup
+  double **frozen;               // per grain: its place (3), w_g, F at ramp_start (3), F at target (3)
+  static constexpr int FROZEN = 10;
+  double frozen_box[6];          // the grid box the frozen operators were evaluated on
+  bool frozen_valid;             // the frozen operators hold this run's grains
+  bool renew;                    // the nodal pressures changed: every grain's forces anew
 
   void grain_pressures();
 
@@ -99,6 +116,17 @@ class FixWaterField : public Fix {
   void correct_faces();
   bool grain_basis(int i, int *first, int *count, double (*val)[FieldAxis::MAXFUN],
                    double (*slope)[FieldAxis::MAXFUN]) const;
+  bool grain_basis(const double *x, double r, const double *on_box, int *first, int *count,
+                   double (*val)[FieldAxis::MAXFUN], double (*slope)[FieldAxis::MAXFUN]) const;
+  void gradient(const std::vector<double> &p, const int *first, const int *count,
+                double (*val)[FieldAxis::MAXFUN], double (*slope)[FieldAxis::MAXFUN], double *g) const;
+  void add_transpose(double w, const double *dx, const int *first, const int *count,
+                     double (*val)[FieldAxis::MAXFUN], double (*slope)[FieldAxis::MAXFUN]);
+  int grains_every_step(bool moving, double *net, double &work);
+  int grains_frozen(bool moving, double *net, double &work);
+  bool freeze(int i);
+  void thaw(int i);
+  void thaw_all();
   double weight(int i, const int *first, const int *count, double (*val)[FieldAxis::MAXFUN]) const;
   void share_volumes();
   int node(int a, int b, int c) const { return (a * nfun[1] + b) * nfun[2] + c; }

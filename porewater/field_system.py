@@ -28,7 +28,7 @@ class FieldSystem:
         m = self.field_model
         self.engine.fragment("field", cells=" ".join(map(str, m.grid_cells)), degree=m.degree,
                              average="yes" if m.average else "no", loads=m.loads, weights=m.weights,
-                             insets=m.fix_options())
+                             insets=m.fix_options(), skin=repr(float(self.scene.dem.field_skin_radii)))
         self.engine.command(f"fix_modify field ramp {self.scene.dem.field_ramp_steps}")
 
     def field_criterion(self, consecutive_checks: int) -> None:
@@ -58,6 +58,11 @@ class FieldSystem:
         """Each node's pore-volume increase since the last reset or restore (m3), reduced in LAMMPS."""
         base = FIELD["SIZE"]
         return np.array([self._field_entry(base + 1 + i) for i in range(self.n_nodes)])
+
+    def field_renewals(self) -> float:
+        """The grains' operator renewals since the field was defined or its volumes reset (each
+        run's setup renews every grain)."""
+        return self._field_entry(FIELD["RENEWALS"])
 
     def field_state(self) -> dict:
         """The grid box (m), the face loads (N), the field's work since the reset (J), its net force

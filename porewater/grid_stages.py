@@ -37,16 +37,26 @@ class GridTrial:
         self.system, self.label, self.start, self.restore_each, self.faces = system, label, start, restore_each, faces
         self.trials = 0
         self.steps = 0
+        self.renewals = 0.0
+        self._renewals_read = 0.0  # the field's count at the last reading (0 after a restore)
 
     def __call__(self, p_pa) -> np.ndarray:
         s = self.system
         if self.trials and self.restore_each:
             s.restore(self.start)
             s.set_faces(self.faces)
+            self._renewals_read = 0.0
         self.trials += 1
         s.set_nodal_pressures(p_pa)
         self.steps += s.equilibrate(f"{self.label}, trial {self.trials}")
+        count = s.field_renewals()
+        self.renewals += count - self._renewals_read
+        self._renewals_read = count
         return s.volume_changes()
+
+    def renewals_per_grain_step(self) -> float:
+        grains = self.system.field_state()["grains"]
+        return self.renewals / (grains * self.steps) if self.steps else float("nan")
 
 
 def undrained_guess(scene, calibration: Calibration, d_sigma: float) -> float:
@@ -238,7 +248,7 @@ def grid_darcy_stage(system, step: Step, index: int, time_s: float, und: Undrain
                               bounds=field_bounds(step.increment_pa, step.sigma_from_pa), model=secants)
     drained = drained_before + float(balance.outflow_m3(sol.p_pa)[flow.free].sum())  # into the held nodes and faces
     stage = _record(system, step, index, time_s, und, sol.p_pa, sol.trials, trial.steps, t0, mode="darcy",
-                    theta=d.theta, drained_volume_m3=drained, balance_residual_m3=float(sol.residual_m3.sum()),
+                    theta=d.theta, field_renewals_per_grain_step=trial.renewals_per_grain_step(), drained_volume_m3=drained, balance_residual_m3=float(sol.residual_m3.sum()),
                     model={"carried_m3": sol.residual_m3.tolist(), "stop": sol.stop, "history": sol.history,
                            "secants": len(secants.u)})
     if dump_path is not None:
@@ -303,7 +313,7 @@ def grid_terzaghi_stage(system, step: Step, index: int, time_s: float, und: Undr
     trial = GridTrial(system, f"stage {index} (t = {time_s:g} s)", None, False, step.faces)
     trial(p)
     stage = _record(system, step, index, time_s, und, p, 1, trial.steps, t0, mode="terzaghi",
-                    model={"carried_m3": [0.0] * grid.n_nodes, "stop": "prescribed"})
+                    field_renewals_per_grain_step=trial.renewals_per_grain_step(), model={"carried_m3": [0.0] * grid.n_nodes, "stop": "prescribed"})
     if dump_path is not None:
         system.dump(dump_path, None, None, time_s)
     system.checkpoint(step.stage(index))

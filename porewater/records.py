@@ -154,6 +154,8 @@ class Stage(Record):
     nodal_pressure_pa: list[float] = field(default_factory=list)  # the grid's field (s.12)
     grid_box_m: list[float] = field(default_factory=list)  # the grid's bounds at the stage's end
     p_center_pa: float = float("nan")  # the field at the box's centre
+    # the grid: the grains' operator renewals per grain and DEM step (dem.field_skin_radii; 1 at 0)
+    field_renewals_per_grain_step: float = float("nan")
 
     @classmethod
     def from_dict(cls, data: dict) -> "Stage":

@@ -461,6 +461,11 @@ class Dem(_Section):
         0, "grid: DEM steps over which a change of the nodal pressures is ramped in before equilibrium is "
         "checked (0: at once; a ramp with a servoed wall lets the wall load the skeleton before the field "
         "arrives)", ge=0)
+    field_skin_radii: float = key(
+        0.01, "grid: a grain's field operator (its weight and averaged shape-function gradients) is kept until "
+        "the grain moves this many radii along an axis, or the grid's bounds move as far (fix water/field "
+        "skin; 0: evaluated at every step; the volume changes and the field's work stay each other's "
+        "transpose either way, docs/method.md s.12)", ge=0, lt=1)
     # Pseudo-static stages: masses only change the path to equilibrium (docs/method.md).
     density_scaling: bool = key(False, "scale a wet particle's mass with its water stiffness, "
                                 "m (1 + 2 K_w / K_ball), so the time step stays the dry one")

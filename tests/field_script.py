@@ -8,13 +8,13 @@ import sys
 
 import numpy as np
 
-from porewater.engine import VECTOR, Engine, finalize_mpi
+from porewater.engine import VECTOR, Engine, _vector_layout, finalize_mpi
 from reference import jittered_packing
 from small import K_BALL, K_WALL, RADIUS
 
 out = sys.argv[1]
 option_sets = [o.split() for o in " ".join(sys.argv[2:]).split(" -- ")]  # the fix's options, "--" between sets
-FIELD_SIZE = 19
+FIELD_SIZE = _vector_layout("field_vector.h")["SIZE"]
 CELLS = (3, 2, 4)
 N_SIDE = 5
 span = N_SIDE * 2 * RADIUS * 0.995
@@ -26,6 +26,7 @@ walls = [0.2 * RADIUS - 0.5 * span, 0.5 * span - 0.2 * RADIUS] * 3
 
 
 def measure(options):
+    rng = np.random.default_rng(11)  # each case its own draws: a case on 2 ranks meets its 1-rank run
     e = Engine()
     box = 0.02
     e.fragment("system", newton="on", box_lo_x=-box, box_hi_x=box, box_lo_y=-box, box_hi_y=box, box_lo_z=-box, box_hi_z=box)
@@ -91,12 +92,14 @@ def measure(options):
     walls_reset = positions()
     e.command("run 60")
     head, dv_run = field_vector()
+    renewals = head[_vector_layout("field_vector.h")["RENEWALS"] - 1]
     result = {"options": options, "cells": CELLS, "radii": e.gather("radius", 1).tolist(), "p": p.tolist(),
               "field_force": (f1 - f0).tolist(), "x_forces": x_forces.tolist(), "walls_forces": walls_forces,
               "loads": loads, "x0": x0.tolist(), "x1": x1.tolist(), "w0": w0, "w1": w1, "dv_step": dv_step,
               "dv_run": dv_run, "work_run": head[12], "walls_reset": walls_reset, "walls_run": positions(),
               "uniform_force": uniform_force.tolist(), "uniform_loads": uniform_loads,
-              "weight_sum": head[16], "ranks": e.nprocs, "nlocal_rank0": int(e.lmp.extract_global("nlocal"))}
+              "weight_sum": head[16], "ranks": e.nprocs, "nlocal_rank0": int(e.lmp.extract_global("nlocal")),
+              "renewals": renewals}
     e.close()
     return result
 

@@ -4,7 +4,8 @@ scipy B-splines: Q1 and quadratic, at the centres and averaged over the grain's 
 local weights, a centred axis and an inset), one step's nodes' volume changes (the transpose plus
 the faces' exact share), the two identities over a longer run (the nodes' volume changes add up to
 the box's; the field's work on grains and walls is p . dV), a uniform p's wall loads, and the
-consistent loads' zero net force."""
+consistent loads' zero net force; with a skin, the frozen operators (the transpose at the place of
+the grain's freeze, the identities with renewals under way)."""
 import json
 import subprocess
 import sys
@@ -19,7 +20,7 @@ pytestmark = pytest.mark.lammps  # builds LAMMPS systems: needs the plugin
 
 HERE = Path(__file__).resolve().parent
 MPIRUN = Path(sys.executable).parent / "mpirun"
-CASES = {  # the first is the one the two ranks run too (the same random pressures)
+CASES = {  # the first and the first frozen one run on two ranks too (each case the same random draws)
     "q1 cube inset consistent": ["degree", "1", "average", "yes", "weights", "uniform", "inset", "zhi", "0.0012",
                                  "loads", "consistent"],
     "q1 centre uniform": ["degree", "1", "average", "no", "weights", "uniform"],
@@ -28,7 +29,11 @@ CASES = {  # the first is the one the two ranks run too (the same random pressur
     "quadratic cube local": ["degree", "2", "average", "yes", "weights", "local"],
     "q1 cube centred x inset": ["degree", "1", "average", "yes", "weights", "uniform", "centre", "x", "inset", "zlo",
                                 "0.001"],
+    # frozen operators: renewed as the walls move (2e-7 m a step at vmax) and the grains (2e-8 m)
+    "q1 cube uniform frozen": ["degree", "1", "average", "yes", "weights", "uniform", "skin", "2e-5"],
+    "quadratic cube local frozen": ["degree", "2", "average", "yes", "weights", "local", "skin", "1e-3"],
 }
+FROZEN = [name for name in CASES if "frozen" in name]
 
 
 def run(tmp, option_sets, ranks=1):
@@ -123,12 +128,16 @@ def test_the_grains_feel_minus_w_grad_p(case):
 
 
 def test_one_step_of_volume_change_is_the_transpose_plus_the_faces(case):
+    """The operator at the step's end; a frozen one at the place and on the box of its freeze (the
+    run's start)."""
     name, r = case
     x0, x1, w0, w1 = (np.array(r[k]) for k in ("x0", "x1", "w0", "w1"))
-    grid = grid_of(r, w1)
+    x_at, w_at = (x0, w0) if "frozen" in name else (x1, w1)
+    grid_at = grid_of(r, w_at)
     radii = np.array(r["radii"])
-    w = weights(r, grid, x1, radii, w1)
-    grads = gradients(r, grid, x1, radii)
+    w = weights(r, grid_at, x_at, radii, w_at)
+    grads = gradients(r, grid_at, x_at, radii)
+    grid = grid_of(r, w1)
     grain = -sum(g.T @ (w * (x1 - x0)[:, d]) for d, g in enumerate(grads))
     l0, l1 = np.diff(w0.reshape(3, 2)).ravel(), np.diff(w1.reshape(3, 2)).ravel()
     area = [l0[1] * l0[2], l1[0] * l0[2], l1[0] * l1[1]]
@@ -158,7 +167,9 @@ def test_the_nodes_volume_changes_add_up_to_the_box(case):
 
 
 def test_the_fields_work_on_grains_and_walls_is_p_dot_dv(case):
-    _, r = case
+    name, r = case
+    if "frozen" in name:  # the renewals under way: more than each grain's at the run's setup
+        assert r["renewals"] > 1.5 * len(r["radii"])
     work = float(np.dot(r["p"], r["dv_run"]))
     assert abs(work) > 0
     assert r["work_run"] == pytest.approx(work, rel=1e-9)
@@ -186,9 +197,23 @@ def test_the_walls_feel_the_field_extended_to_them(case):
 
 
 @pytest.fixture(scope="module")
-def ranks(tmp_path_factory, every_case):
-    first = next(iter(CASES))
-    return every_case[first], run(tmp_path_factory.mktemp("ranks"), [CASES[first]], 2)[0]
+def ranks_both(tmp_path_factory, every_case):
+    """The first case and the first frozen one on 2 ranks, beside their 1-rank runs."""
+    names = [next(iter(CASES)), FROZEN[0]]
+    two = run(tmp_path_factory.mktemp("ranks"), [CASES[n] for n in names], 2)
+    return {n: (every_case[n], t) for n, t in zip(names, two)}
+
+
+@pytest.fixture
+def ranks(ranks_both):
+    return ranks_both[next(iter(CASES))]
+
+
+def test_two_ranks_keep_the_frozen_identities(ranks_both):
+    one, two = ranks_both[FROZEN[0]]
+    assert two["ranks"] == 2 and two["renewals"] > 1.5 * len(one["radii"])
+    assert two["work_run"] == pytest.approx(float(np.dot(two["p"], two["dv_run"])), rel=1e-9)
+    np.testing.assert_allclose(two["dv_step"], one["dv_step"], rtol=0, atol=1e-11 * np.abs(one["dv_step"]).max())
 
 
 def test_two_ranks_split_the_packing_and_agree(ranks):
