@@ -12,8 +12,6 @@ from porewater.engine import VECTOR, Engine, _vector_layout, finalize_mpi
 from reference import jittered_packing
 from small import K_BALL, K_WALL, RADIUS
 
-out = sys.argv[1]
-option_sets = [o.split() for o in " ".join(sys.argv[2:]).split(" -- ")]  # the fix's options, "--" between sets
 FIELD_SIZE = _vector_layout("field_vector.h")["SIZE"]
 CELLS = (3, 2, 4)
 N_SIDE = 5
@@ -104,8 +102,11 @@ def measure(options):
     return result
 
 
-results = [measure(options) for options in option_sets]
-if os.environ.get("PMI_RANK", "0") == "0":  # rank 0 writes (MPICH's launcher names the rank)
-    with open(out, "w") as fh:
-        json.dump(results, fh)
-finalize_mpi()
+if __name__ == "__main__":
+    out = sys.argv[1]
+    option_sets = [o.split() for o in " ".join(sys.argv[2:]).split(" -- ")]  # the fix's options, "--" between sets
+    results = [measure(options) for options in option_sets]
+    if os.environ.get("PMI_RANK", "0") == "0":  # rank 0 writes (MPICH's launcher names the rank)
+        with open(out, "w") as fh:
+            json.dump(results, fh)
+    finalize_mpi()

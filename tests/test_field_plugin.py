@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from postproc.grid import CUBE_HALF, Grid
+from small import RADIUS
 
 pytestmark = pytest.mark.lammps  # builds LAMMPS systems: needs the plugin
 
@@ -231,3 +232,18 @@ def test_consistent_loads_balance_the_grains_net_force_on_both_ranks(ranks):
         loads = np.array(r["loads"])
         net = f + np.array([loads[1] - loads[0], loads[3] - loads[2], loads[5] - loads[4]])
         assert np.abs(net).max() <= 1e-10 * np.abs(r["field_force"]).sum()
+
+
+def test_a_ramp_under_frozen_operators_follows_the_operator_at_every_step(tmp_path):
+    """A ramp that pushes the grains 0.8 radii in 150 steps: its forces under a kept operator are
+    the interpolation of the ramp's two ends (linear in p), so a skin below the grains' motion per
+    step renews at every step and equals the every-step operator to round-off; the scenes' 0.01
+    stays within 1e-3 radii of it."""
+    out = tmp_path / "ramp.json"
+    subprocess.run([sys.executable, str(HERE / "field_ramp_script.py"), str(out), "0", "1e-9", "0.01"], check=True,
+                   timeout=300, capture_output=True)
+    runs = json.loads(out.read_text())
+    every, tiny, scenes = (np.array(r["after"]) for r in runs)
+    assert np.abs(every - np.array(runs[0]["before"])).max() > 0.5 * RADIUS
+    assert np.abs(tiny - every).max() < 1e-12 * RADIUS
+    assert 0 < np.abs(scenes - every).max() < 1e-3 * RADIUS
