@@ -22,9 +22,8 @@ radii = RADIUS * rng.uniform(0.8, 1.2, len(x_init))
 walls = [0.2 * RADIUS - 0.5 * span, 0.5 * span - 0.2 * RADIUS] * 3
 
 
-
-def measure(options):
-    rng = np.random.default_rng(11)  # each case its own draws: a case on 2 ranks meets its 1-rank run
+def packing_in_walls(options) -> Engine:
+    """The packing between the walls with fix water/field of these options, integrated at 1 us."""
     e = Engine()
     box = 0.02
     e.fragment("system", newton="on", box_lo_x=-box, box_hi_x=box, box_lo_y=-box, box_hi_y=box, box_lo_z=-box, box_hi_z=box)
@@ -39,7 +38,12 @@ def measure(options):
     e.fragment("walls", xlo=walls[0], xhi=walls[1], ylo=walls[2], yhi=walls[3], zlo=walls[4], zhi=walls[5],
                kn_contact=K_BALL * K_WALL / (K_BALL + K_WALL), wall_water="rigid", gain=0.5, vmax=0.1, check_every=25)
     e.command("fix integrate all nve/sphere", "timestep 1e-6")
+    return e
 
+
+def measure(options):
+    rng = np.random.default_rng(11)  # each case its own draws: a case on 2 ranks meets its 1-rank run
+    e = packing_in_walls(options)
 
     def field_vector():
         n = int(np.prod(np.array(CELLS) + (2 if "degree" in options and options[options.index("degree") + 1] == "2" else 1)))
