@@ -247,3 +247,18 @@ def test_a_ramp_under_frozen_operators_follows_the_operator_at_every_step(tmp_pa
     assert np.abs(every - np.array(runs[0]["before"])).max() > 0.5 * RADIUS
     assert np.abs(tiny - every).max() < 1e-12 * RADIUS
     assert 0 < np.abs(scenes - every).max() < 1e-3 * RADIUS
+
+
+def test_frozen_operators_migrate_with_their_grains(tmp_path):
+    """The ramp at the scenes' skin on 2 ranks: grains change rank with their kept operators, and
+    the run (the places, the nodes' volume changes: a kept operator lost in the move would still
+    move its grain right after a renewal, but not its volumes) is the 1-rank run's to round-off."""
+    one, two = tmp_path / "one.json", tmp_path / "two.json"
+    script = [sys.executable, str(HERE / "field_ramp_script.py")]
+    subprocess.run(script + [str(one), "0.01"], check=True, timeout=300, capture_output=True)
+    subprocess.run([str(MPIRUN), "-np", "2"] + script + [str(two), "0.01"], check=True, timeout=300,
+                   capture_output=True)
+    a, b = json.loads(one.read_text())[0], json.loads(two.read_text())[0]
+    assert b["changed_rank"] > 0
+    assert np.abs(np.array(a["after"]) - np.array(b["after"])).max() < 1e-12 * RADIUS
+    np.testing.assert_allclose(b["dv"], a["dv"], rtol=0, atol=1e-9 * np.abs(a["dv"]).max())
