@@ -421,6 +421,7 @@ int FixWaterField::grains_frozen(bool moving, double *net, double &work)
   double shift = 0.0;
   for (int k = 0; k < 6; k++) shift = std::max(shift, std::fabs(box[k] - frozen_box[k]));
   bool all = !frozen_valid || renew || shift > skin * min_radius;
+  moving = moving && frozen_valid;    // no kept operator yet (a run's start, a reset): nothing to take
   if (all) {
     if (frozen_valid) thaw_all();
     for (int k = 0; k < 6; k++) frozen_box[k] = box[k];
