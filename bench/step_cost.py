@@ -8,7 +8,8 @@ cells' centres on 5 x 5 x 5 cells, the gradient averaged over each grain (the sc
 weights (the scenes' default is uniform: 2 % cheaper, docs/validation.md), nodal pressures varying
 in x, y and z, the nodes' volume changes accumulated), its operator evaluated at every step and
 frozen within the scenes' skin (dem.field_skin_radii). All interleaved in one run, same steps,
-best of the repeats. The seated lattice hardly moves: the frozen case's renewals per grain-step are
+best of the repeats. Each timed run's setup renews every frozen operator (once per grain a run);
+beyond that the seated lattice hardly moves: the renewals per grain-step beyond the setup's are
 printed (the scenes' own are in stages.csv, field_renewals_per_grain_step).
 Last lines: water_overhead_ratio=X (overlay / bare, target X <= 1.2),
 fused_overhead_ratio=X (fused / bare, target X <= 1.10),
@@ -126,7 +127,7 @@ def main() -> None:
     print(f"water_overhead_ratio={best['overlay'] / best['bare']:.3f}")
     print(f"fused_overhead_ratio={best['fused'] / best['bare']:.3f}")
     print(f"field_every_step_overhead_ratio={best['field_every_step'] / best['fused_dry']:.3f}")
-    print(f"field's operator renewals per grain-step at skin {args.skin}: {renewed:.2e}")
+    print(f"field's operator renewals per grain-step at skin {args.skin}, beyond each run's setup: {renewed:.2e}")
     print(f"field_overhead_ratio={best['field'] / best['fused_dry']:.3f}")
 
 
