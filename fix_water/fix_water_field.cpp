@@ -222,20 +222,18 @@ void FixWaterField::share_volumes()
 
 void FixWaterField::setup(int vflag)
 {
-  double sums[2] = {0.0, 0.0}, all[2];
+  double sums[2] = {0.0, 0.0}, all[2], smallest = INFINITY;
   for (int i = 0; i < atom->nlocal; i++)
     if (atom->mask[i] & groupbit) {
       double r = atom->radius[i];
       sums[0] += 4.0 / 3.0 * PI * r * r * r;
       sums[1] += 1.0;
+      smallest = std::min(smallest, r);
     }
   MPI_Allreduce(sums, all, 2, MPI_DOUBLE, MPI_SUM, world);
+  MPI_Allreduce(&smallest, &min_radius, 1, MPI_DOUBLE, MPI_MIN, world);
   grain_volume_sum = all[0];
   grains = all[1];
-  double mine = INFINITY;
-  for (int i = 0; i < atom->nlocal; i++)
-    if (atom->mask[i] & groupbit) mine = std::min(mine, atom->radius[i]);
-  MPI_Allreduce(&mine, &min_radius, 1, MPI_DOUBLE, MPI_MIN, world);
   frozen_valid = false;    // this run's weights and faces are new: every operator anew
   if (grains == 0.0) error->all(FLERR, "fix water/field {}: the group holds no grain", id);
   grid_box(box);
@@ -433,9 +431,9 @@ int FixWaterField::grains_frozen(bool moving, double *net, double &work)
   double renewed = 0.0;
   for (int i = 0; i < atom->nlocal; i++) {
     if (!(atom->mask[i] & groupbit)) continue;
-    double *c = frozen[i];
-    if (moving)
-      for (int d = 0; d < 3; d++) work += (c[4 + d] + fraction * (c[7 + d] - c[4 + d])) * dt * v[i][d];
+    double *c = frozen[i], force[3];
+    for (int d = 0; d < 3; d++) force[d] = c[4 + d] + fraction * (c[7 + d] - c[4 + d]);
+    if (moving) work += force[0] * dt * v[i][0] + force[1] * dt * v[i][1] + force[2] * dt * v[i][2];
     double limit = skin * atom->radius[i];
     if (all || std::fabs(x[i][0] - c[0]) > limit || std::fabs(x[i][1] - c[1]) > limit ||
         std::fabs(x[i][2] - c[2]) > limit) {
@@ -445,11 +443,11 @@ int FixWaterField::grains_frozen(bool moving, double *net, double &work)
         continue;
       }
       renewed += 1.0;
+      for (int d = 0; d < 3; d++) force[d] = c[4 + d] + fraction * (c[7 + d] - c[4 + d]);
     }
     for (int d = 0; d < 3; d++) {
-      double force = c[4 + d] + fraction * (c[7 + d] - c[4 + d]);
-      f[i][d] += force;
-      net[d] += force;
+      f[i][d] += force[d];
+      net[d] += force[d];
     }
   }
   frozen_valid = true;

@@ -248,7 +248,8 @@ def grid_darcy_stage(system, step: Step, index: int, time_s: float, und: Undrain
                               bounds=field_bounds(step.increment_pa, step.sigma_from_pa), model=secants)
     drained = drained_before + float(balance.outflow_m3(sol.p_pa)[flow.free].sum())  # into the held nodes and faces
     stage = _record(system, step, index, time_s, und, sol.p_pa, sol.trials, trial.steps, t0, mode="darcy",
-                    theta=d.theta, field_renewals_per_grain_step=trial.renewals_per_grain_step(), drained_volume_m3=drained, balance_residual_m3=float(sol.residual_m3.sum()),
+                    theta=d.theta, field_renewals_per_grain_step=trial.renewals_per_grain_step(),
+                    drained_volume_m3=drained, balance_residual_m3=float(sol.residual_m3.sum()),
                     model={"carried_m3": sol.residual_m3.tolist(), "stop": sol.stop, "history": sol.history,
                            "secants": len(secants.u)})
     if dump_path is not None:
@@ -313,7 +314,8 @@ def grid_terzaghi_stage(system, step: Step, index: int, time_s: float, und: Undr
     trial = GridTrial(system, f"stage {index} (t = {time_s:g} s)", None, False, step.faces)
     trial(p)
     stage = _record(system, step, index, time_s, und, p, 1, trial.steps, t0, mode="terzaghi",
-                    field_renewals_per_grain_step=trial.renewals_per_grain_step(), model={"carried_m3": [0.0] * grid.n_nodes, "stop": "prescribed"})
+                    field_renewals_per_grain_step=trial.renewals_per_grain_step(),
+                    model={"carried_m3": [0.0] * grid.n_nodes, "stop": "prescribed"})
     if dump_path is not None:
         system.dump(dump_path, None, None, time_s)
     system.checkpoint(step.stage(index))
