@@ -8,7 +8,7 @@ import numpy as np
 
 from postproc.geometry import face_axis
 
-from .field import DEGREE, FieldModel, initial_walls, read_permeability
+from .field import DEGREE, FieldModel, analytic, initial_walls, read_permeability
 
 
 def check_grid(scene) -> None:
@@ -41,9 +41,10 @@ def check_grid(scene) -> None:
     if d.mode == "darcy" and not f.drained() and not f.drain_xy_m:
         raise ValueError("fluid.drained_faces: no drained face and no drain (fluid.drain_xy_m) in darcy mode: the "
                          "water cannot leave")
-    if d.mode == "terzaghi" and (set(f.drained()) - {"zlo", "zhi"} or f.drain_xy_m or scene.load.face != "zhi"):
-        raise ValueError("dissipation.mode = \"terzaghi\" on a grid prescribes Terzaghi's 1D p(z, t): drained z faces "
-                         "and the load on zhi only (fluid.drained_faces, fluid.drain_xy_m, load.face)")
+    if d.mode == "terzaghi" and analytic(scene) != "terzaghi":
+        raise ValueError("dissipation.mode = \"terzaghi\" on a grid prescribes Terzaghi's 1D p(a, t) along the load "
+                         "axis a (load.face): drained faces on that axis only and no drain (fluid.drained_faces, "
+                         "fluid.drain_xy_m)")
     if f.drain_xy_m:
         if degree != 1:
             raise ValueError("fluid.drain_xy_m needs fluid.grid_shape = \"q1\": a drain holds nodal values at p = 0")

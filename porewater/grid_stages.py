@@ -17,6 +17,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from postproc import mandel, terzaghi
+from postproc.grid import FACES
 
 from . import coupling
 from .protocol import SEATED, Step
@@ -259,48 +260,55 @@ def grid_darcy_stage(system, step: Step, index: int, time_s: float, und: Undrain
 
 
 def terzaghi_nodal_ratio(system, grid, walls_m, time_s: float, und: Undrained) -> np.ndarray:
-    """Terzaghi's u/u0 (Eq 40) as the field represents it: each node the mean of u over its function,
-    p_i = int N_i u dz / int N_i dz (the lumped L2 projection: the profile's mean kept, monotone; the
-    consistent one oscillates where the profile is steep), the z functions extended constantly to
-    the walls, Gauss points on each cell and strip; a node held at 0 on a drained face kept so;
-    uniform across x and y. Point values would misstate the mean where the profile is steep (the
-    first stages), and the skeleton settles by the mean."""
+    """Terzaghi's u/u0 (Eq 40) along the load axis a (load.face; z for the upright oedometer, x for
+    `sideways`) as the field represents it: each node the mean of u over its function,
+    p_i = int N_i u da / int N_i da (the lumped L2 projection: the profile's mean kept, monotone; the
+    consistent one oscillates where the profile is steep), the functions along a extended constantly
+    to the walls, Gauss points on each cell and strip; a node held at 0 on a drained face kept so;
+    uniform across the other axes. Point values would misstate the mean where the profile is steep
+    (the first stages), and the skeleton settles by the mean."""
     from numpy.polynomial.legendre import leggauss
 
     model = system.field_model
+    a = load_axis(system.scene)
+    low_face, high_face = FACES[2 * a], FACES[2 * a + 1]
     drained = system.scene.fluid.drained()
-    lo, hi = walls_m[4] + model.insets_m[4], walls_m[5] - model.insets_m[5]  # where p = 0 is held
+    lo, hi = walls_m[2 * a] + model.insets_m[2 * a], walls_m[2 * a + 1] - model.insets_m[2 * a + 1]  # p = 0 held
     both = len(drained) == 2
     path = (hi - lo) / (2 if both else 1)
     tv = float(terzaghi.time_factor(time_s, und.c_v_m2_s, path))
 
     def exact(z):
-        depth = (z - lo) if drained == ["zlo"] else (hi - z)
+        depth = (z - lo) if drained == [low_face] else (hi - z)
         inside = (depth >= 0) & (depth <= 2 * path)
         return np.where(inside, terzaghi.pore_pressure_ratio(np.clip(depth / path, 0, 2), tv), 0.0)
 
-    knots = np.unique(np.r_[walls_m[4], grid.lo_m[2] + grid.lengths_m[2] * np.linspace(0, 1, grid.cells[2] + 1),
-                            lo, hi, walls_m[5]])
+    knots = np.unique(np.r_[walls_m[2 * a], grid.lo_m[a] + grid.lengths_m[a] * np.linspace(0, 1, grid.cells[a] + 1),
+                            lo, hi, walls_m[2 * a + 1]])
     xg, wg = leggauss(12)
     z = (0.5 * (knots[1:, None] + knots[:-1, None]) + 0.5 * np.diff(knots)[:, None] * xg).ravel()
     w = (0.5 * np.diff(knots)[:, None] * wg).ravel()
     centre = grid.lo_m + 0.5 * grid.lengths_m
-    points = np.column_stack([np.full_like(z, centre[0]), np.full_like(z, centre[1]), z])
-    nz = grid.functions[2]
-    shape = grid.shape(points).toarray().reshape(len(z), *grid.functions).sum(axis=(1, 2))  # z functions
+    points = np.tile(centre, (len(z), 1))
+    points[:, a] = z
+    across = tuple(b + 1 for b in range(3) if b != a)
+    shape = grid.shape(points).toarray().reshape(len(z), *grid.functions).sum(axis=across)  # the functions along a
     lumped = shape.T @ w
     rhs = shape.T @ (w * exact(z))
-    held = np.zeros(nz, bool)
-    if not model.centred[2]:  # a vertex grid holds its drained face's node at 0
-        held[[0] if drained == ["zlo"] else [-1] if drained == ["zhi"] else [0, -1]] = True
-    ratio = np.zeros(nz)
+    n_a = grid.functions[a]
+    held = np.zeros(n_a, bool)
+    if not model.centred[a]:  # a vertex grid holds its drained face's node at 0
+        held[[0] if drained == [low_face] else [-1] if drained == [high_face] else [0, -1]] = True
+    ratio = np.zeros(n_a)
     ratio[~held] = rhs[~held] / lumped[~held]
-    return np.broadcast_to(ratio, grid.functions).ravel()
+    profile = [1, 1, 1]
+    profile[a] = n_a
+    return np.broadcast_to(ratio.reshape(profile), grid.functions).ravel()
 
 
 def grid_terzaghi_stage(system, step: Step, index: int, time_s: float, und: Undrained, previous: Stage | None,
                         dump_path=None) -> Stage:
-    """terzaghi mode on the grid: the nodal pressures set to Terzaghi's p(z, t) of the grid's column
+    """terzaghi mode on the grid: the nodal pressures set to Terzaghi's p(a, t) along the load axis
     times the undrained ones, and the skeleton brought to equilibrium once."""
     t0 = time.perf_counter()
     model = system.field_model

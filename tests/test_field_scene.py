@@ -26,6 +26,8 @@ GRID = ["fluid.grid_cells=[1,1,5]"]
     (GRID + ["load.held_faces=[\"zhi\"]"], "load.held_faces"),
     (GRID + ["fluid.density_kg_m3=3000.0"], "fluid.density_kg_m3"),
     (["fluid.grid_cells=[1,1,1]"], "fluid.grid_cells"),  # a drained axis of one cell at the cells' centres
+    (["fluid.grid_cells=[2,1,5]", "fluid.drained_faces=[\"zhi\",\"xlo\"]", "dissipation.mode=terzaghi"],
+     "fluid.drained_faces"),  # Terzaghi's 1D field prescribed, drained across the load axis
 ])
 def test_bad_grid_input_names_its_key(sets, key):
     with pytest.raises(SceneError) as err:
@@ -129,3 +131,36 @@ def test_the_scenes_know_their_closed_forms():
     assert analytic(load_scene("mandel")) == "mandel"
     assert analytic(load_scene("sideways")) == "terzaghi"
     assert analytic(load_scene("predictive_tall")) == "terzaghi"
+
+
+@pytest.mark.parametrize("deck, axis", [("predictive_tall", 2), ("sideways", 0)])
+def test_terzaghis_prescribed_field_follows_the_load_axis_and_keeps_the_mean(deck, axis):
+    """terzaghi mode's nodal values (the lumped projection of Eq 40) vary along the load axis only,
+    and with the nodes at the cells' centres (none held) their functions' integral is Terzaghi's
+    mean pore pressure: the drainage path times 1 - U (Eq 44), here from a fine trapezoid rule."""
+    from types import SimpleNamespace
+
+    from porewater.grid_stages import terzaghi_nodal_ratio
+    from postproc import terzaghi
+
+    scene = load_scene(deck, ["dissipation.mode=terzaghi"])
+    model = FieldModel.of(scene)
+    walls = initial_walls(scene)
+    grid = model.grid(walls)
+    path = (walls[2 * axis + 1] - model.insets_m[2 * axis + 1]) - (walls[2 * axis] + model.insets_m[2 * axis])
+    c_v, t = 1e-6, 0.05 * path**2 / 1e-6  # T_v = 0.05: a steep profile near the drained face
+    und = SimpleNamespace(c_v_m2_s=c_v)
+    ratio = terzaghi_nodal_ratio(SimpleNamespace(field_model=model, scene=scene), grid, walls, t, und)
+    profile = ratio.reshape(grid.functions)
+    assert np.ptp(profile, axis=tuple(b for b in range(3) if b != axis)).max() == 0.0
+    along = np.moveaxis(profile, axis, 0).reshape(grid.functions[axis], -1)[:, 0]
+    drained_end, sealed_end = (0, -1) if scene.fluid.drained() == [["xlo", "ylo", "zlo"][axis]] else (-1, 0)
+    assert along[drained_end] < 0.5 and along[sealed_end] > 0.95
+    s = np.linspace(walls[2 * axis], walls[2 * axis + 1], 20001)
+    points = np.tile(grid.lo_m + 0.5 * grid.lengths_m, (len(s), 1))
+    points[:, axis] = s
+    shape = grid.shape(points).toarray().reshape(len(s), *grid.functions)
+    shape = np.moveaxis(shape, axis + 1, 1).reshape(len(s), grid.functions[axis], -1).sum(axis=2)
+    integral = np.trapezoid(shape @ along, s)
+    u = terzaghi.degree_of_consolidation(terzaghi.time_factor(t, c_v, path))
+    assert integral == pytest.approx(path * (1 - u), rel=2e-4)
