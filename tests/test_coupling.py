@@ -157,3 +157,31 @@ def test_a_lattice_keeps_the_split_at_its_chains_storage():
     assert split_length_m(load_scene("mini_predictive")) == 0.0
     assert split_length_m(load_scene("mini_predictive", ["dissipation.split_length_diameters=2"])) == pytest.approx(
         4 * load_scene("mini_predictive").packing.radius_m)
+
+
+def test_the_nodal_response_bench_recovers_a_linear_skeletons_response():
+    """bench/nodal_response.py's arithmetic on a skeleton of storage 1.3 m_v M (the split's S_fs =
+    m_v M): both one-sided slopes 1.3 S_fs's, the eigenvalues 1.3, the split's radius
+    max |1 - (1.3 s + r) / (s + r)| over the modes, below 0.3 (0.3 with no flow)."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "bench" / "nodal_response.py"
+    spec = importlib.util.spec_from_file_location("nodal_response", path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    model, grid, step, s, scale = local_step((1, 1, 10))
+    trials = []
+
+    def trial(p):
+        trials.append(p)
+        return s @ (p - step.p_old_pa)
+
+    sol = solve_step(step, trial, scale, 1e-3, 20, start_dv_m3=np.zeros(grid.n_nodes))
+    out = bench.measure(step, trial, scale, sol, 0.02)
+    assert out["repeat_max_difference_m3"] == pytest.approx(0.0, abs=1e-30)
+    assert np.allclose(out["diag_plus_over_s_fs"], 1.3, rtol=1e-6)
+    assert np.allclose(out["diag_minus_over_s_fs"], 1.3, rtol=1e-6)
+    assert out["eig_range"] == pytest.approx((1.3, 1.3), rel=1e-6)
+    assert 0.0 < out["split_radius"][1] < 0.3 and out["split_radius"][2] > out["split_radius"][1]
+    assert len(trials) == sol.trials + 1 + 2 * out["unknowns"]
