@@ -20,7 +20,6 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-import scipy.sparse as sp
 
 from porewater import coupling, grid_stages
 from porewater.pipeline import run_scene
@@ -45,16 +44,12 @@ def scratch_copy(run: Path, scratch: Path, stage: int) -> None:
         shutil.copy(f, scratch / "state" / name)
 
 
-def measure(step, trial, scale_m3, sol, relative: float) -> dict:
-    flow = step.flow
-    n = len(step.p_old_pa)
-    tie = sp.identity(n, format="csr") if step.tie is None else step.tie.tocsr()
-    free = np.asarray(tie.T @ flow.fixed.astype(float)).ravel() == 0
-    t = tie[:, free].tocsc()
+def measure(step, trial, sol, relative: float) -> dict:
+    t = step.unknowns()  # the solver's unknowns (porewater.coupling)
     project = lambda v: np.asarray(t.T @ v).ravel()  # noqa: E731
-    counts = project(np.ones(n))
+    counts = project(np.ones(len(step.p_old_pa)))
     base = (t.T @ step.stabilisation @ t).toarray()
-    rest = (t.T @ (step.water_storage + step.theta * step.dt_s * flow.conductance_matrix) @ t).toarray()
+    rest = (t.T @ (step.water_storage + step.theta * step.dt_s * step.flow.conductance_matrix) @ t).toarray()
     q0 = project(sol.p_pa) / counts
     dv0 = project(sol.dv_m3)
     again = project(np.asarray(trial(np.asarray(t @ q0).ravel())))
@@ -96,7 +91,7 @@ def main() -> None:
     def probe(step, trial, scale_m3, *a, **k):
         sol = solve(step, trial, scale_m3, *a, **k)
         if f"stage {args.stage} (" in trial.label:
-            found.update(measure(step, trial, scale_m3, sol, args.relative))
+            found.update(measure(step, trial, sol, args.relative))
             raise Done
         return sol
 

@@ -56,6 +56,14 @@ class CoupledStep:
         r[self.flow.free] += self.carried_m3[self.flow.free]
         return r
 
+    def unknowns(self) -> sp.csc_matrix:
+        """T restricted to the free unknowns (nodes x unknowns, 0/1): those with no node held at 0;
+        p = T q, and a node vector's sum over each unknown's nodes is T^T v."""
+        n = len(self.p_old_pa)
+        tie = sp.identity(n, format="csr") if self.tie is None else self.tie.tocsr()
+        free = np.asarray(tie.T @ self.flow.fixed.astype(float)).ravel() == 0
+        return tie[:, free].tocsc()
+
     def outflow_m3(self, p_pa) -> np.ndarray:
         """Net Darcy outflow of each node over the step (m3), theta-weighted; its sum over the free
         nodes is what left through the drained faces and drains."""
@@ -126,9 +134,7 @@ def solve_step(step: CoupledStep, trial, scale_m3, tolerance: float, max_trials:
     in place). The DEM holds the returned state (the best trial's)."""
     flow = step.flow
     n = len(step.p_old_pa)
-    tie = sp.identity(n, format="csr") if step.tie is None else step.tie.tocsr()
-    free = np.asarray(tie.T @ flow.fixed.astype(float)).ravel() == 0  # the unknowns with no node held at 0
-    t = tie[:, free].tocsc()
+    t = step.unknowns()
     project = lambda v: np.asarray(t.T @ v).ravel()  # noqa: E731  nodes -> unknowns (sums)
     scale = project(np.asarray(scale_m3, float))
     base = (t.T @ step.stabilisation @ t).tocsr()
@@ -144,7 +150,7 @@ def solve_step(step: CoupledStep, trial, scale_m3, tolerance: float, max_trials:
         dv = np.asarray(trial(p), float)
         r = step.residual(p, dv)
         rq = project(r)
-        worst = float(np.max(np.abs(rq) / scale)) if free.any() else 0.0
+        worst = float(np.max(np.abs(rq) / scale)) if t.shape[1] else 0.0
         history.append(worst)
         last.update(worst=worst, p=p, dv=dv, r=r)
         if not best or worst < best["worst"]:

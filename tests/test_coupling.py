@@ -178,7 +178,7 @@ def test_the_nodal_response_bench_recovers_a_linear_skeletons_response():
         return s @ (p - step.p_old_pa)
 
     sol = solve_step(step, trial, scale, 1e-3, 20, start_dv_m3=np.zeros(grid.n_nodes))
-    out = bench.measure(step, trial, scale, sol, 0.02)
+    out = bench.measure(step, trial, sol, 0.02)
     assert out["repeat_max_difference_m3"] == pytest.approx(0.0, abs=1e-30)
     assert np.allclose(out["diag_plus_over_s_fs"], 1.3, rtol=1e-6)
     assert np.allclose(out["diag_minus_over_s_fs"], 1.3, rtol=1e-6)
